@@ -1,0 +1,59 @@
+#pragma once
+// Anytime work is bounded by a Budget: a deadline on a Clock, a number of work units, or both.
+// SITL counts work units so that runs are reproducible byte for byte; flight adds a deadline.
+#include <cstdint>
+#include <limits>
+
+#include "core/exec/clock.hpp"
+
+namespace gatsbi::exec {
+
+class Budget {
+ public:
+  static constexpr std::uint64_t kNoWorkLimit = std::numeric_limits<std::uint64_t>::max();
+  static constexpr TimeUs kNoDeadline = std::numeric_limits<TimeUs>::max();
+
+  static Budget unlimited() { return Budget(nullptr, kNoDeadline, kNoWorkLimit); }
+  static Budget work(std::uint64_t units) { return Budget(nullptr, kNoDeadline, units); }
+  static Budget time(const Clock& clock, TimeUs duration_us) {
+    return Budget(&clock, clock.nowUs() + duration_us, kNoWorkLimit);
+  }
+  static Budget until(const Clock& clock, TimeUs deadline_us) {
+    return Budget(&clock, deadline_us, kNoWorkLimit);
+  }
+  static Budget both(const Clock& clock, TimeUs duration_us, std::uint64_t units) {
+    return Budget(&clock, clock.nowUs() + duration_us, units);
+  }
+
+  Budget(const Clock* clock, TimeUs deadline_us, std::uint64_t work_limit)
+      : clock_(clock), deadline_us_(deadline_us), work_limit_(work_limit) {}
+
+  // Records units of work done; cheap (no clock read).
+  void charge(std::uint64_t units = 1) { work_used_ += units; }
+
+  // True once the work limit is reached or the deadline has passed.
+  bool exhausted() const {
+    if (work_used_ >= work_limit_) return true;
+    return clock_ != nullptr && deadline_us_ != kNoDeadline && clock_->nowUs() >= deadline_us_;
+  }
+
+  std::uint64_t workUsed() const { return work_used_; }
+  std::uint64_t workLimit() const { return work_limit_; }
+  std::uint64_t workLeft() const { return work_used_ >= work_limit_ ? 0 : work_limit_ - work_used_; }
+  TimeUs deadlineUs() const { return deadline_us_; }
+  bool hasDeadline() const { return clock_ != nullptr && deadline_us_ != kNoDeadline; }
+  // Time left before the deadline (kNoDeadline when there is none); never negative.
+  TimeUs timeLeftUs() const {
+    if (!hasDeadline()) return kNoDeadline;
+    const TimeUs left = deadline_us_ - clock_->nowUs();
+    return left > 0 ? left : 0;
+  }
+
+ private:
+  const Clock* clock_;
+  TimeUs deadline_us_;
+  std::uint64_t work_limit_;
+  std::uint64_t work_used_ = 0;
+};
+
+}  // namespace gatsbi::exec

@@ -1,0 +1,1 @@
+gatsbi_add_subdirs()
