@@ -1,0 +1,245 @@
+// The parameter schema: one row per parameter. To add a parameter, add its field to Params
+// (params.hpp) and one row here; validation, defaults, renderConfigToml() and
+// docs/parameters.md follow (regenerate the docs with gatsbi-paramdoc; a test says when to).
+#include <algorithm>
+#include <array>
+#include <cstdint>
+
+#include "core/config/schema.hpp"
+
+namespace gatsbi::config {
+
+namespace {
+
+// The key is spelled from the member names themselves, so a key cannot drift from its field.
+#define GATSBI_PARAM(section, member) \
+  bindNested<&Params::section, &decltype(Params::section)::member, Params>(#section "." #member)
+
+// Linux termios rates (B9600 ... B4000000) from 9600 up.
+constexpr std::array<std::int64_t, 18> kStandardBauds{
+    9600,   19200,   38400,   57600,   115200,  230400,  460800,  500000,  576000,
+    921600, 1000000, 1152000, 1500000, 2000000, 2500000, 3000000, 3500000, 4000000};
+
+// Range of a test-mission coordinate: a bench or SITL mission stays within 10 km of home.
+constexpr double kMaxWaypointAbsM = 10000.0;
+constexpr std::int64_t kMaxSeed = INT64_MAX;
+
+using P = Params;
+
+constexpr std::array kSections{
+    Section{"exec", "The executive: scheduler base rate, frame margin, memory budget."},
+    Section{"log", "The flight log."},
+    Section{"lidar", "The Velodyne VLP-16 on UDP."},
+    Section{"mavlink", "The MAVLink 2 link to the flight controller."},
+    Section{"view", "The inspection rule: viewing cone, distance band, camera field of view."},
+    Section{"camera", "The inspection camera and its mount."},
+    Section{"map", "The voxel map."},
+    Section{"planner", "GTSP viewpoint ordering, RRT* legs and the receding horizon."},
+    Section{"vehicle", "The airframe's size and motion limits."},
+    Section{"mission", "What to fly: a fixed test route for the bench instead of inspecting, and the end."},
+    Section{"sitl", "The software-in-the-loop world; ignored in flight."},
+};
+
+constexpr std::array kSchema{
+    // [exec]
+    intParam(GATSBI_PARAM(exec, base_rate_hz), "Hz", 100, 1, 1000,
+             "Scheduler frame rate; every fixed task's rate must divide it."),
+    intParam(GATSBI_PARAM(exec, frame_margin_pct), "%", 20, 0, 90,
+             "Share of each frame kept free of task budgets, for jitter and the unexpected."),
+    textParam(GATSBI_PARAM(exec, schedule_file), TextFormat::kNonEmpty, "schedule.toml",
+              "Task schedule file; a relative path is taken from the folder of this file."),
+    intParam(GATSBI_PARAM(exec, memory_budget_mib), "MiB", 2048, 64, 65536,
+             "Heap reserved at start-up for the whole process; nothing allocates beyond it."),
+    intParam(GATSBI_PARAM(exec, map_share_mib), "MiB", 1024, 16, 65536,
+             "Part of the memory budget the voxel map may use before it degrades."),
+    intParam(GATSBI_PARAM(exec, wake_spin_us), "us", 200, 0, 2000,
+             "Spin this long before each frame instead of sleeping: trades CPU for frame-start jitter."),
+    // [log]
+    textParam(GATSBI_PARAM(log, dir), TextFormat::kNonEmpty, "log",
+              "Folder of the flight log and checkpoint; relative to the working directory."),
+    intParam(GATSBI_PARAM(log, flush_rate_hz), "Hz", 10, 1, 100,
+             "How often buffered log records are written out (the log_flush task's rate)."),
+    intParam(GATSBI_PARAM(log, max_file_mib), "MiB", 512, 1, 65536,
+             "Size at which the flight log moves on to a new file."),
+    // [lidar]
+    intParam(GATSBI_PARAM(lidar, udp_port), "", 2368, 1, 65535, "UDP port of the data packets."),
+    intParam(GATSBI_PARAM(lidar, position_port), "", 8308, 1, 65535,
+             "UDP port of the position (GPS/IMU) packets."),
+    textParam(GATSBI_PARAM(lidar, sensor_address), TextFormat::kIpv4, "192.168.1.201",
+              "Address the sensor sends from; packets from elsewhere are dropped and counted."),
+    textParam(GATSBI_PARAM(lidar, bind_address), TextFormat::kIpv4, "0.0.0.0",
+              "Local address to receive on (0.0.0.0: every interface)."),
+    floatParam(GATSBI_PARAM(lidar, max_range_m), "m", 100.0, 1.0, 130.0,
+               "Returns beyond this range are dropped."),
+    enumParam(GATSBI_PARAM(lidar, return_mode), "strongest",
+              "Return mode the sensor is set to; packets in another mode are rejected."),
+    // [mavlink]
+    textParam(GATSBI_PARAM(mavlink, device), TextFormat::kNonEmpty, "/dev/ttyTHS1",
+              "Serial device of the flight controller link."),
+    intChoiceParam(GATSBI_PARAM(mavlink, baud), "Bd", 921600, kStandardBauds,
+                   "Serial line rate; must match the autopilot's setting."),
+    enumParam(GATSBI_PARAM(mavlink, autopilot), "px4",
+              "Flight stack on the other end (mode names and command dialect)."),
+    intParam(GATSBI_PARAM(mavlink, system_id), "", 1, 1, 255,
+             "Our MAVLink system id: the vehicle's own, as a companion computer on board."),
+    intParam(GATSBI_PARAM(mavlink, component_id), "", 191, 1, 255,
+             "Our MAVLink component id (191: MAV_COMP_ID_ONBOARD_COMPUTER)."),
+    floatParam(GATSBI_PARAM(mavlink, heartbeat_timeout_s), "s", 1.5, 0.2, 10.0,
+               "The link counts as lost after this long without an autopilot HEARTBEAT."),
+    flagParam(GATSBI_PARAM(mavlink, signing), false,
+              "Sign outgoing frames and reject unsigned ones (MAVLink 2 signing)."),
+    textParam(GATSBI_PARAM(mavlink, signing_key_file), TextFormat::kAny, "",
+              "File with the 32-byte signing key; relative to the folder of this file."),
+    enumParam(GATSBI_PARAM(mavlink, camera_trigger), "image_start_capture",
+              "Command that fires the camera (MAV_CMD_IMAGE_START_CAPTURE or DO_DIGICAM_CONTROL)."),
+    intParam(GATSBI_PARAM(mavlink, setpoint_rate_hz), "Hz", 20, 10, 100,
+             "Rate of position setpoints in offboard / guided mode (the setpoint_stream task's rate)."),
+    // [view]
+    floatParam(GATSBI_PARAM(view, cone_deg), "deg", 20.0, 0.0, 89.0,
+               "Largest angle between a face's normal and the line from the face to the camera."),
+    floatParam(GATSBI_PARAM(view, min_m), "m", 2.0, 0.5, 50.0,
+               "Nearest distance from camera to face centre that counts as an inspection."),
+    floatParam(GATSBI_PARAM(view, max_m), "m", 5.0, 0.5, 50.0,
+               "Farthest distance from camera to face centre that counts as an inspection."),
+    floatParam(GATSBI_PARAM(view, half_fov_deg), "deg", 30.0, 1.0, 89.0,
+               "Largest angle between the optical axis and the line from the camera to the face."),
+    // [camera]
+    enumParam(GATSBI_PARAM(camera, mount), "forward",
+              "How the camera is mounted: fixed forward, fixed up or down, or on a pitch gimbal."),
+    floatParam(GATSBI_PARAM(camera, pitch_deg), "deg", 0.0, -90.0, 90.0,
+               "Pitch of the optical axis above the horizon (fixed mounts; gimbal start)."),
+    floatParam(GATSBI_PARAM(camera, pitch_min_deg), "deg", -90.0, -90.0, 90.0,
+               "Lowest pitch the gimbal can point."),
+    floatParam(GATSBI_PARAM(camera, pitch_max_deg), "deg", 30.0, -90.0, 90.0,
+               "Highest pitch the gimbal can point."),
+    intParam(GATSBI_PARAM(camera, image_width_px), "px", 544, 16, 8192,
+             "Width of the pictures handed to the crack detector."),
+    intParam(GATSBI_PARAM(camera, image_height_px), "px", 384, 16, 8192,
+             "Height of the pictures handed to the crack detector."),
+    // [map]
+    floatParam(GATSBI_PARAM(map, resolution_m), "m", 1.0, 0.1, 2.0,
+               "Voxel edge length; also the size of an inspected face."),
+    floatParam(GATSBI_PARAM(map, max_range_m), "m", 30.0, 1.0, 130.0,
+               "Returns beyond this range are not integrated into the map."),
+    floatParam(GATSBI_PARAM(map, ground_height_m), "m", 0.0, -1000.0, 1000.0,
+               "Height of the ground plane in the ENU frame; the map ignores space below it."),
+    // [planner]
+    floatParam(GATSBI_PARAM(planner, dd), "ratio", 1.25, 1.0, 10.0,
+               "Discrepancy DD: re-solve when the first leg's RRT* length exceeds DD x Euclidean."),
+    floatParam(GATSBI_PARAM(planner, replan_period_s), "s", 10.0, 0.5, 600.0,
+               "Replan period RPT: a plan is flown at most this long before replanning."),
+    intParam(GATSBI_PARAM(planner, gtsp_budget_ms), "ms", 1000, 1, 60000,
+             "Time budget of one GTSP solve; the best tour so far is used when it runs out."),
+    intParam(GATSBI_PARAM(planner, rrt_budget_ms), "ms", 200, 1, 60000,
+             "Time budget of one RRT* query; the best path so far is used when it runs out."),
+    intParam(GATSBI_PARAM(planner, max_viewpoints_per_face), "", 32, 1, 1024,
+             "Candidate viewpoints kept per exposed face (the GTSP cluster size cap)."),
+    intParam(GATSBI_PARAM(planner, seed), "", 1, 0, kMaxSeed,
+             "Seed of the planners' random generators."),
+    // [vehicle]
+    floatParam(GATSBI_PARAM(vehicle, radius_m), "m", 0.6, 0.05, 5.0,
+               "Radius of a sphere that encloses the airframe with its propellers."),
+    floatParam(GATSBI_PARAM(vehicle, safety_margin_m), "m", 0.5, 0.0, 10.0,
+               "Clearance kept between that sphere and the nearest obstacle."),
+    floatParam(GATSBI_PARAM(vehicle, max_speed_m_s), "m/s", 2.0, 0.1, 20.0,
+               "Cruise speed limit of the setpoint stream."),
+    floatParam(GATSBI_PARAM(vehicle, max_accel_m_s2), "m/s^2", 1.0, 0.1, 20.0,
+               "Acceleration limit of the setpoint stream."),
+    floatParam(GATSBI_PARAM(vehicle, takeoff_altitude_m), "m", 3.0, 0.5, 120.0,
+               "Height above home of the first setpoint after take-off."),
+    // [mission]
+    vec3ListParam(GATSBI_PARAM(mission, waypoints), "m", -kMaxWaypointAbsM, kMaxWaypointAbsM,
+                  kMaxWaypoints,
+                  "Test mission: [x, y, z] ENU points from home, flown in order (empty: inspect)."),
+    flagParam(GATSBI_PARAM(mission, home_return), true,
+              "Fly back to home and land when the mission ends."),
+    // [sitl]
+    textParam(GATSBI_PARAM(sitl, scene), TextFormat::kNonEmpty, "arch_bridge",
+              "Built-in scene name or mesh file of the simulated world."),
+    intParam(GATSBI_PARAM(sitl, seed), "", 1, 0, kMaxSeed,
+             "Seed of the simulated world (sensor noise, procedural scenes)."),
+    floatParam(GATSBI_PARAM(sitl, lidar_revolutions_per_s), "rev/s", 10.0, 5.0, 20.0,
+               "Spin rate of the simulated VLP-16 (5 to 20 rev/s like the real one)."),
+};
+
+#undef GATSBI_PARAM
+
+constexpr std::array kCrossChecks{
+    CrossCheck{"exec.map_share_mib", Relation::kLess, "exec.memory_budget_mib",
+               "the map's share must leave room for the planners and the log"},
+    CrossCheck{"log.flush_rate_hz", Relation::kLessEqual, "exec.base_rate_hz",
+               "a task cannot run more often than the scheduler's frames"},
+    CrossCheck{"mavlink.setpoint_rate_hz", Relation::kLessEqual, "exec.base_rate_hz",
+               "a task cannot run more often than the scheduler's frames"},
+    CrossCheck{"lidar.position_port", Relation::kNotEqual, "lidar.udp_port",
+               "data and position packets need their own sockets"},
+    CrossCheck{"mavlink.signing_key_file", Relation::kSetWhenTrue, "mavlink.signing",
+               "signing needs a key"},
+    CrossCheck{"view.min_m", Relation::kLess, "view.max_m", "the distance band must not be empty"},
+    CrossCheck{"map.max_range_m", Relation::kLessEqual, "lidar.max_range_m",
+               "the map cannot integrate returns the sensor driver has dropped"},
+    CrossCheck{"camera.pitch_min_deg", Relation::kLessEqual, "camera.pitch_deg",
+               "the camera's pitch lies within the gimbal's limits"},
+    CrossCheck{"camera.pitch_deg", Relation::kLessEqual, "camera.pitch_max_deg",
+               "the camera's pitch lies within the gimbal's limits"},
+};
+
+constexpr const Spec<Params>* findIn(std::string_view key) {
+  for (const auto& s : kSchema) {
+    if (s.key == key) return &s;
+  }
+  return nullptr;
+}
+
+constexpr bool isNumeric(ValueType t) { return t == ValueType::kInt || t == ValueType::kFloat; }
+
+// Every row's section is listed, rows of a section are contiguous and in section order, and
+// every cross-check names existing keys of fitting types.
+constexpr bool sectionsAndChecksAreConsistent() {
+  std::size_t section = 0;
+  for (const auto& s : kSchema) {
+    const std::string_view name = s.key.substr(0, s.key.find('.'));
+    while (section < kSections.size() && kSections[section].name != name) ++section;
+    if (section == kSections.size()) return false;
+  }
+  for (const auto& c : kCrossChecks) {
+    const Spec<Params>* a = findIn(c.key);
+    const Spec<Params>* b = findIn(c.other);
+    if (a == nullptr || b == nullptr || !detail::isOneLine(c.why)) return false;
+    if (c.relation == Relation::kSetWhenTrue) {
+      if (a->rule.type != ValueType::kString || b->rule.type != ValueType::kBool) return false;
+    } else if (!isNumeric(a->rule.type) || !isNumeric(b->rule.type)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+static_assert(firstInconsistentRow(kSchema) == kSchema.size(),
+              "a parameter row disagrees with its field, its default or an earlier key");
+static_assert(sectionsAndChecksAreConsistent(),
+              "a parameter's section is missing or out of order, or a cross-check names a bad key");
+
+template <class E, std::size_t N>
+std::string_view nameOf(E v, const std::array<std::string_view, N>& names) {
+  const auto i = static_cast<std::size_t>(v);
+  return i < N ? names[i] : std::string_view("?");
+}
+
+}  // namespace
+
+Params::Params() {
+  for (const auto& s : kSchema) s.bind.assign(*this, defaultValue(s));
+}
+
+std::span<const Spec<Params>> parameterSchema() { return kSchema; }
+std::span<const Section> parameterSections() { return kSections; }
+std::span<const CrossCheck> crossChecks() { return kCrossChecks; }
+const Spec<Params>* findParameter(std::string_view key) { return findIn(key); }
+
+std::string_view toString(ReturnMode v) { return nameOf(v, kReturnModeNames); }
+std::string_view toString(Autopilot v) { return nameOf(v, kAutopilotNames); }
+std::string_view toString(CameraTrigger v) { return nameOf(v, kCameraTriggerNames); }
+std::string_view toString(CameraMount v) { return nameOf(v, kCameraMountNames); }
+
+}  // namespace gatsbi::config
