@@ -1,0 +1,6 @@
+gatsbi_test(log_kill_test SOURCES kill_test.cpp LIBS gatsbi_log gatsbi_linux)
+gatsbi_test(log_component_test SOURCES file_storage_test.cpp log_csv_test.cpp LIBS gatsbi_log gatsbi_linux gatsbi_log_tool)
+if(TARGET gatsbi-log)
+  add_dependencies(log_component_test gatsbi-log)
+  target_compile_definitions(log_component_test PRIVATE GATSBI_LOG_EXE="$<TARGET_FILE:gatsbi-log>")
+endif()
