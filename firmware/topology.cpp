@@ -1,0 +1,119 @@
+#include "firmware/topology.hpp"
+
+#include <string>
+
+#include "core/exec/alloc_hooks.hpp"
+#include "core/exec/errors.hpp"
+#include "core/log/records.hpp"
+
+namespace gatsbi::firmware {
+namespace {
+// Peak log rate the buffer is sized for; the telemetry burst (all counters once a second) and
+// text records fit far below it. Later subsystems raise it as they log more.
+constexpr std::size_t kPeakLogBytesPerS = 256 * 1024;
+
+exec::TaskKind toExec(config::TaskKind k) {
+  return k == config::TaskKind::kFixed ? exec::TaskKind::kFixed : exec::TaskKind::kAnytime;
+}
+}  // namespace
+
+void LogFlushTask::run(exec::Budget&) {
+  if (writer_.flush() != exec::IoStatus::kOk) exec::errors().record(exec::ErrorCode::kLogStorage, GATSBI_HERE);
+}
+
+void TelemetryTask::run(exec::Budget&) { writeAll(); }
+
+void TelemetryTask::writeAll() {
+  const exec::TimeUs now_us = clock_.nowUs();
+  for (std::size_t i = 0; i < scheduler_.taskCount(); ++i) {
+    const auto& k = scheduler_.counters(i);
+    log::TaskCountersRecord r;
+    r.task = scheduler_.spec(i).name;
+    r.runs = k.runs;
+    r.min_us = k.min_us;
+    r.max_us = k.max_us;
+    r.mean_us = k.runs == 0 ? 0.0 : static_cast<double>(k.total_us) / static_cast<double>(k.runs);
+    r.overruns = k.overruns;
+    r.slips = k.slips;
+    writer_.write(now_us, r);
+  }
+  const auto& reg = exec::errors();
+  for (std::uint16_t c = 1; c < static_cast<std::uint16_t>(exec::ErrorCode::kCount); ++c) {
+    const auto& e = reg.entry(static_cast<exec::ErrorCode>(c));
+    if (e.count == 0) continue;
+    log::ErrorRecord r;
+    r.code = c;
+    r.count = static_cast<std::uint32_t>(e.count);
+    r.place = e.last_place;
+    writer_.write(now_us, r);
+  }
+  const exec::ArenaStats a = exec::globalArenaStats();
+  char value[160];
+  std::snprintf(value, sizeof value, "capacity=%zu used=%zu peak=%zu failures=%llu", a.capacity_bytes, a.used_bytes,
+                a.peak_bytes, static_cast<unsigned long long>(a.failures));
+  writer_.write(now_us, log::KvRecord{"arena", value});
+}
+
+Topology::Topology(const config::Params& params, PlatformIo io, std::string_view build_id)
+    : params_(params),
+      io_(io),
+      log_buffer_(log::FlightLogWriter::bufferBytesFor(kPeakLogBytesPerS, params.log.flush_rate_hz)),
+      writer_(io.log_storage, log_buffer_, log::LogHeaderInfo{build_id, io.clock.nowUs(), 0}),
+      scheduler_(io.clock, params.exec.base_rate_hz, params.exec.frame_margin_pct),
+      log_flush_(writer_),
+      telemetry_(io.clock, scheduler_, writer_) {}
+
+std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> table) {
+  std::vector<config::Problem> problems;
+  struct Known {
+    std::string_view name;
+    exec::Task* task;
+    bool scheduled;
+  };
+  Known known[] = {
+      {"log_flush", &log_flush_, false},
+      {"telemetry", &telemetry_, false},
+  };
+  std::string names;
+  for (const auto& k : known) names += (names.empty() ? "" : ", ") + std::string(k.name);
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    const config::TaskEntry& row = table[i];
+    const std::string key = "task[" + std::to_string(i) + "]";
+    Known* match = nullptr;
+    for (auto& k : known) {
+      if (k.name == row.name) match = &k;
+    }
+    if (match == nullptr) {
+      problems.push_back({key + ".name", "'" + row.name + "' is not a task of this build (tasks: " + names + ")"});
+      continue;
+    }
+    match->scheduled = true;
+    const exec::ScheduleError e = scheduler_.add(
+        {match->name, row.rate_hz, row.budget_us, toExec(row.kind), static_cast<std::int32_t>(row.order)}, *match->task);
+    if (e != exec::ScheduleError::kOk) problems.push_back({key, std::string(exec::toString(e))});
+  }
+  for (const auto& k : known) {
+    if (!k.scheduled) problems.push_back({"task", "task '" + std::string(k.name) + "' of this build has no row in the schedule"});
+  }
+  if (problems.empty()) {
+    const exec::ScheduleCheck c = scheduler_.check();
+    if (!c.ok()) {
+      std::string msg = std::string(exec::toString(c.error));
+      if (!c.task.empty()) msg += " (task " + std::string(c.task) + ")";
+      if (c.error == exec::ScheduleError::kFrameOverbooked) {
+        msg += ": worst frame books " + std::to_string(c.worst_frame_us) + " us of " + std::to_string(c.frame_limit_us) +
+               " us (frame at exec.base_rate_hz less exec.frame_margin_pct)";
+      }
+      problems.push_back({"schedule", msg});
+    }
+  }
+  return problems;
+}
+
+exec::IoStatus Topology::shutdown() {
+  telemetry_.writeAll();
+  writer_.writeText(io_.clock.nowUs(), log::Severity::kInfo, "shutdown");
+  return writer_.flush();
+}
+
+}  // namespace gatsbi::firmware

@@ -1,0 +1,4 @@
+# One file per suite (<suite>_bench.cpp); each subsystem's suite links what it needs below.
+file(GLOB gatsbi_bench_suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+add_executable(gatsbi-bench main.cpp ${gatsbi_bench_suites})
+target_link_libraries(gatsbi-bench PRIVATE gatsbi_exec gatsbi_linux)
