@@ -1,0 +1,106 @@
+#pragma once
+// Anytime solver for the covering variant (ClusterModel::kCovering): a closed tour of distinct
+// vertices such that every cluster is covered by at least one of them. A viewpoint that sees
+// several voxels is one vertex, so tours are shorter and instances smaller than the partition
+// reduction. Iterated local search:
+//   construction / repair: cover a random uncovered cluster with the vertex of least
+//     insertion cost per newly covered cluster, at its cheapest position;
+//   local search: drop redundant vertices, replace a vertex by one that covers what only it
+//     covers (at that vertex's best position), move a vertex, 2-opt (asymmetric-exact);
+//   perturbation: remove a few random vertices, repair; accept like Solver.
+// Budget, determinism, warm start and memory rules are those of Solver (see solver.hpp).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/exec/budget.hpp"
+#include "core/gtsp/instance.hpp"
+#include "core/gtsp/rng.hpp"
+#include "core/gtsp/solver.hpp"
+#include "core/gtsp/types.hpp"
+
+namespace gatsbi::gtsp {
+
+class CoverSolver {
+ public:
+  static constexpr std::uint64_t kPollWorkUnits = 2048;
+
+  explicit CoverSolver(const SolverConfig& config);
+  Status load(const Instance& instance);
+  Status warmStart(std::span<const VertexId> tour);
+  Status updateCost(VertexId from, VertexId to, Cost cost);
+  void reseed(std::uint64_t seed) { rng_.reseed(seed); }
+  SolveResult solve(exec::Budget& budget);
+
+  bool hasTour() const { return has_tour_; }
+  Cost bestCost() const;
+  std::span<const VertexId> bestTour() const { return {best_tour_.data(), has_tour_ ? static_cast<std::size_t>(best_len_) : 0}; }
+
+ private:
+  double d(std::int32_t a, std::int32_t b) const { return d_[static_cast<std::size_t>(a) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(b)]; }
+  std::int32_t wrap(std::int32_t p) const { return p < 0 ? p + len_ : (p >= len_ ? p - len_ : p); }
+  std::int32_t at(std::int32_t p) const { return seq_[static_cast<std::size_t>(wrap(p))]; }
+  bool shouldStop() {
+    if (work_ - charged_ >= kPollWorkUnits) poll();
+    return stop_;
+  }
+  void poll();
+  double recomputeCost() const;
+  void recomputePrefix();
+  double insertion(std::int32_t v, std::int32_t skip, std::int32_t& after);
+  void insertAfter(std::int32_t p, std::int32_t v);
+  void removeAt(std::int32_t p);
+  void repair();
+  bool dropPass();
+  bool replacePass();
+  bool twoOptPass();
+  void localSearch();
+  void perturb();
+  void saveBest();
+  void exportBest();
+
+  SolverConfig config_;
+  std::int32_t max_n_;
+  std::int32_t max_m_;
+  std::int32_t max_members_;
+  Rng rng_;
+  const Instance* instance_ = nullptr;
+  std::int32_t n_ = 0;
+  std::int32_t m_ = 0;
+  std::int32_t start_ = kNoVertex;
+  bool symmetric_ = true;
+  double penalty_ = 0.0;
+  double eps_ = 0.0;
+  std::vector<double> d_;
+  std::vector<std::int32_t> vstart_;  // clusters covered by each vertex (CSR)
+  std::vector<std::int32_t> vcl_;
+  std::vector<std::int32_t> cstart_;  // vertices covering each cluster (CSR)
+  std::vector<std::int32_t> cvert_;
+
+  std::int32_t len_ = 0;
+  std::vector<std::int32_t> seq_;
+  std::vector<std::int32_t> pos_;  // position of a vertex in seq_, -1 when out
+  std::vector<std::int32_t> cnt_;  // tour vertices covering each cluster
+  std::int32_t uncovered_ = 0;
+  double cost_ = 0.0;
+  std::vector<std::int32_t> acc_seq_;
+  std::int32_t acc_len_ = 0;
+  double acc_cost_ = 0.0;
+  std::vector<std::int32_t> best_seq_;
+  std::int32_t best_len_ = 0;
+  double best_cost_ = 0.0;
+  std::vector<VertexId> best_tour_;
+  bool has_tour_ = false;
+
+  std::vector<double> fwd_;
+  std::vector<double> bwd_;
+  std::vector<std::int32_t> tmp_;
+
+  exec::Budget* budget_ = nullptr;
+  std::uint64_t work_ = 0;
+  std::uint64_t charged_ = 0;
+  bool stop_ = false;
+  std::uint64_t iterations_ = 0;
+};
+
+}  // namespace gatsbi::gtsp

@@ -1,0 +1,4 @@
+gatsbi_test(gtsp_instance_test SOURCES instance_test.cpp LIBS gatsbi_gtsp)
+gatsbi_test(gtsp_gtsplib_test SOURCES gtsplib_test.cpp LIBS gatsbi_gtsp)
+gatsbi_test(gtsp_solver_test SOURCES solver_test.cpp LIBS gatsbi_gtsp gatsbi_alloc_counter)
+gatsbi_test(gtsp_cover_solver_test SOURCES cover_solver_test.cpp LIBS gatsbi_gtsp gatsbi_alloc_counter)

@@ -1,0 +1,164 @@
+#include "core/gtsp/cover_solver.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "core/exec/alloc_hooks.hpp"
+#include "core/exec/budget.hpp"
+#include "core/gtsp/rng.hpp"
+#include "core/gtsp/solver.hpp"
+
+namespace gatsbi::gtsp {
+namespace {
+
+Capacity cap(int n, int m, int memberships = 0) {
+  Capacity c;
+  c.max_vertices = n;
+  c.max_clusters = m;
+  c.max_memberships = memberships;
+  return c;
+}
+
+SolverConfig config(const Capacity& c, std::uint64_t seed = 1) {
+  SolverConfig s;
+  s.capacity = c;
+  s.seed = seed;
+  return s;
+}
+
+// An inspection-like scene: voxels (clusters) and viewpoints that see the voxels within range.
+struct Scene {
+  std::vector<Point3> voxels;
+  std::vector<Point3> views;
+  std::vector<std::vector<ClusterId>> sees;
+};
+
+Scene makeScene(int voxels, int views, double range_m, std::uint64_t seed) {
+  Rng rng(seed);
+  Scene s;
+  for (int i = 0; i < voxels; ++i) s.voxels.push_back({rng.unit() * 100, rng.unit() * 100, rng.unit() * 10});
+  for (int i = 0; i < views + voxels; ++i) {
+    // The last `voxels` viewpoints sit next to one voxel each, so every voxel is seen.
+    Point3 p = i < views ? Point3{rng.unit() * 100, rng.unit() * 100, rng.unit() * 10}
+                         : Point3{s.voxels[i - views].x_m + 1, s.voxels[i - views].y_m, s.voxels[i - views].z_m};
+    std::vector<ClusterId> seen;
+    for (int v = 0; v < voxels; ++v) {
+      const double dx = p.x_m - s.voxels[v].x_m, dy = p.y_m - s.voxels[v].y_m, dz = p.z_m - s.voxels[v].z_m;
+      if (std::sqrt(dx * dx + dy * dy + dz * dz) <= range_m) seen.push_back(v);
+    }
+    if (seen.empty()) continue;
+    s.views.push_back(p);
+    s.sees.push_back(seen);
+  }
+  return s;
+}
+
+void buildCovering(const Scene& s, Instance& inst) {
+  inst.reset(ClusterModel::kCovering);
+  for (std::size_t i = 0; i < s.views.size(); ++i) ASSERT_EQ(inst.addCoveringVertex(s.sees[i], s.views[i]), Status::kOk);
+}
+
+void buildPartition(const Scene& s, Instance& inst) {
+  inst.reset(ClusterModel::kPartition);
+  for (std::size_t i = 0; i < s.views.size(); ++i) {
+    for (ClusterId c : s.sees[i]) ASSERT_EQ(inst.addVertex(c, s.views[i]), Status::kOk);
+  }
+}
+
+TEST(GtspCoverSolver, ToursCoverEveryClusterAndBeatThePartitionReduction) {
+  const Scene scene = makeScene(60, 150, 15.0, 4);
+  Instance covering(cap(400, 64, 8000));
+  buildCovering(scene, covering);
+  ASSERT_EQ(covering.validate(), Status::kOk);
+  CoverSolver cover(config(cap(400, 64, 8000)));
+  ASSERT_EQ(cover.load(covering), Status::kOk);
+  exec::Budget b1 = exec::Budget::work(2'000'000);
+  const SolveResult rc = cover.solve(b1);
+  ASSERT_EQ(rc.status, Status::kOk);
+  EXPECT_EQ(covering.checkTour(rc.tour), Status::kOk);
+  EXPECT_NEAR(rc.cost, covering.tourCost(rc.tour), 1e-6);
+
+  Instance partition(cap(4000, 64));
+  buildPartition(scene, partition);
+  Solver solver(config(cap(4000, 64)));
+  ASSERT_EQ(solver.load(partition), Status::kOk);
+  exec::Budget b2 = exec::Budget::work(2'000'000);
+  const SolveResult rp = solver.solve(b2);
+  ASSERT_EQ(rp.status, Status::kOk);
+  EXPECT_LT(rc.tour.size(), rp.tour.size());
+  EXPECT_LE(rc.cost, rp.cost);
+}
+
+TEST(GtspCoverSolver, DeterministicWarmStartableAndAllocationFree) {
+  const Scene scene = makeScene(40, 100, 15.0, 9);
+  Instance inst(cap(200, 64, 4000));
+  buildCovering(scene, inst);
+  std::vector<VertexId> first;
+  for (int run = 0; run < 2; ++run) {
+    CoverSolver solver(config(cap(200, 64, 4000), 5));
+    ASSERT_EQ(solver.load(inst), Status::kOk);
+    exec::Budget budget = exec::Budget::work(300'000);
+    const SolveResult r = solver.solve(budget);
+    if (run == 0) {
+      first.assign(r.tour.begin(), r.tour.end());
+    } else {
+      EXPECT_EQ(std::vector<VertexId>(r.tour.begin(), r.tour.end()), first);
+    }
+  }
+  const double seed_cost = inst.tourCost(first);
+  CoverSolver solver(config(cap(200, 64, 4000), 77));
+  const std::uint64_t before = exec::allocationCount();
+  ASSERT_EQ(solver.load(inst), Status::kOk);
+  ASSERT_EQ(solver.warmStart(first), Status::kOk);
+  for (std::uint64_t work : {0ull, 100ull, 20'000ull}) {
+    exec::Budget budget = exec::Budget::work(work);
+    const SolveResult r = solver.solve(budget);
+    EXPECT_LE(inst.tourCost(r.tour), seed_cost * (1.0 + 1e-12));
+    EXPECT_EQ(inst.checkTour(r.tour), Status::kOk);
+  }
+  EXPECT_EQ(exec::allocationCount(), before);
+}
+
+TEST(GtspCoverSolver, StartVertexAndDegenerateInputs) {
+  const Scene scene = makeScene(20, 40, 20.0, 2);
+  Instance inst(cap(100, 32, 2000));
+  buildCovering(scene, inst);
+  VertexId start = kNoVertex;
+  ASSERT_EQ(inst.addStartVertex(Point3{0, 0, 0}, &start), Status::kOk);
+  CoverSolver solver(config(cap(100, 32, 2000)));
+  ASSERT_EQ(solver.load(inst), Status::kOk);
+  exec::Budget budget = exec::Budget::work(100'000);
+  SolveResult r = solver.solve(budget);
+  ASSERT_FALSE(r.tour.empty());
+  EXPECT_EQ(r.tour[0], start);
+  EXPECT_EQ(inst.checkTour(r.tour), Status::kOk);
+
+  // One vertex that covers everything: a tour of one vertex, cost 0.
+  Instance one(cap(4, 4));
+  one.reset(ClusterModel::kCovering);
+  const ClusterId all[] = {0, 1, 2};
+  ASSERT_EQ(one.addCoveringVertex(all, Point3{0, 0, 0}), Status::kOk);
+  CoverSolver small(config(cap(4, 4)));
+  ASSERT_EQ(small.load(one), Status::kOk);
+  exec::Budget b = exec::Budget::work(1000);
+  r = small.solve(b);
+  EXPECT_EQ(r.tour.size(), 1u);
+  EXPECT_EQ(r.cost, 0.0);
+
+  // An empty cluster, the wrong model, no clusters.
+  Instance gap(cap(4, 4));
+  gap.reset(ClusterModel::kCovering);
+  ASSERT_EQ(gap.setClusterCount(3), Status::kOk);
+  const ClusterId c02[] = {0, 2};
+  ASSERT_EQ(gap.addCoveringVertex(c02, Point3{0, 0, 0}), Status::kOk);
+  EXPECT_EQ(small.load(gap), Status::kEmptyCluster);
+  Instance part(cap(4, 4));
+  EXPECT_EQ(small.load(part), Status::kWrongModel);
+  part.reset(ClusterModel::kCovering);
+  EXPECT_EQ(small.load(part), Status::kNoClusters);
+}
+
+}  // namespace
+}  // namespace gatsbi::gtsp

@@ -1,0 +1,106 @@
+#include "core/gtsp/instance.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace gatsbi::gtsp {
+namespace {
+
+Capacity cap(int n, int m) {
+  Capacity c;
+  c.max_vertices = n;
+  c.max_clusters = m;
+  return c;
+}
+
+TEST(GtspInstance, EuclideanCostsFromPointsAndEdgeOverrides) {
+  Instance inst(cap(8, 4));
+  VertexId a = kNoVertex, b = kNoVertex;
+  ASSERT_EQ(inst.addVertex(0, Point3{0, 0, 0}, &a), Status::kOk);
+  ASSERT_EQ(inst.addVertex(1, Point3{1, 2, 2}, &b), Status::kOk);
+  EXPECT_DOUBLE_EQ(inst.cost(a, b), 3.0);
+  EXPECT_DOUBLE_EQ(inst.cost(b, a), 3.0);
+  EXPECT_TRUE(inst.isSymmetric());
+  // Lazy evaluation: one directed edge gets its RRT* length; the instance becomes asymmetric.
+  ASSERT_EQ(inst.setCost(a, b, 4.5), Status::kOk);
+  EXPECT_DOUBLE_EQ(inst.cost(a, b), 4.5);
+  EXPECT_DOUBLE_EQ(inst.cost(b, a), 3.0);
+  EXPECT_FALSE(inst.isSymmetric());
+  EXPECT_EQ(inst.setCost(a, b, -1.0), Status::kInvalidCost);
+  EXPECT_EQ(inst.setCost(a, b, std::nan("")), Status::kInvalidCost);
+  EXPECT_EQ(inst.setCost(a, 7, 1.0), Status::kInvalidVertex);
+  EXPECT_EQ(inst.clusterCount(), 2);
+}
+
+TEST(GtspInstance, StartVertexGetsItsOwnClusterAndOpenPathZeroesReturnEdges) {
+  Instance inst(cap(8, 4));
+  ASSERT_EQ(inst.addVertex(0, Point3{1, 0, 0}), Status::kOk);
+  ASSERT_EQ(inst.addVertex(0, Point3{2, 0, 0}), Status::kOk);
+  VertexId s = kNoVertex;
+  ASSERT_EQ(inst.addStartVertex(Point3{0, 0, 0}, &s), Status::kOk);
+  EXPECT_EQ(inst.startVertex(), s);
+  EXPECT_EQ(inst.clusterOf(s), 1);
+  EXPECT_EQ(inst.clusterSize(1), 1);
+  ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  EXPECT_DOUBLE_EQ(inst.cost(0, s), 0.0);
+  EXPECT_DOUBLE_EQ(inst.cost(s, 1), 2.0);
+  // A tour must contain the start vertex.
+  const VertexId without_start[] = {0};
+  EXPECT_EQ(inst.checkTour(without_start), Status::kInvalidTour);
+  const VertexId with_start[] = {s, 1};
+  EXPECT_EQ(inst.checkTour(with_start), Status::kOk);
+}
+
+TEST(GtspInstance, CapacityOverflowIsRejected) {
+  Instance inst(cap(2, 2));
+  EXPECT_EQ(inst.addVertex(0), Status::kOk);
+  EXPECT_EQ(inst.addVertex(5), Status::kCapacityExceeded);
+  EXPECT_EQ(inst.addVertex(-1), Status::kInvalidCluster);
+  EXPECT_EQ(inst.addVertex(1), Status::kOk);
+  EXPECT_EQ(inst.addVertex(1), Status::kCapacityExceeded);
+  EXPECT_EQ(inst.setClusterCount(3), Status::kCapacityExceeded);
+  const ClusterId covers[] = {0, 1};
+  EXPECT_EQ(inst.addCoveringVertex(covers), Status::kWrongModel);
+}
+
+TEST(GtspInstance, ValidateNamesEmptyAndUnreachableClusters) {
+  Instance inst(cap(8, 4));
+  EXPECT_EQ(inst.validate(), Status::kNoClusters);
+  ASSERT_EQ(inst.setClusterCount(3), Status::kOk);
+  ASSERT_EQ(inst.addVertex(0, Point3{0, 0, 0}), Status::kOk);
+  ASSERT_EQ(inst.addVertex(2, Point3{1, 0, 0}), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kEmptyCluster);
+  EXPECT_EQ(inst.problemCluster(), 1);
+  ASSERT_EQ(inst.addVertex(1, Point3{2, 0, 0}), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kOk);
+  // Nothing can enter cluster 1.
+  ASSERT_EQ(inst.setCost(0, 2, kInfiniteCost), Status::kOk);
+  ASSERT_EQ(inst.setCost(1, 2, kInfiniteCost), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kUnreachableCluster);
+  EXPECT_EQ(inst.problemCluster(), 1);
+}
+
+TEST(GtspInstance, CoveringToursMustCoverEveryCluster) {
+  Instance inst(cap(4, 4));
+  inst.reset(ClusterModel::kCovering);
+  const ClusterId c01[] = {0, 1, 1};  // duplicates are ignored
+  const ClusterId c12[] = {1, 2};
+  const ClusterId c3[] = {3};
+  ASSERT_EQ(inst.addCoveringVertex(c01, Point3{0, 0, 0}), Status::kOk);
+  ASSERT_EQ(inst.addCoveringVertex(c12, Point3{1, 0, 0}), Status::kOk);
+  ASSERT_EQ(inst.addCoveringVertex(c3, Point3{0, 1, 0}), Status::kOk);
+  EXPECT_EQ(inst.clustersOf(0).size(), 2u);
+  EXPECT_EQ(inst.clusterSize(1), 2);
+  const VertexId partial[] = {0, 2};
+  EXPECT_EQ(inst.checkTour(partial), Status::kInvalidTour);
+  const VertexId full[] = {0, 1, 2};
+  EXPECT_EQ(inst.checkTour(full), Status::kOk);
+  const VertexId repeated[] = {0, 1, 2, 1};
+  EXPECT_EQ(inst.checkTour(repeated), Status::kInvalidTour);
+  EXPECT_NEAR(inst.tourCost(full), 1.0 + std::sqrt(2.0) + 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace gatsbi::gtsp
