@@ -2,3 +2,4 @@
 file(GLOB gatsbi_bench_suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 add_executable(gatsbi-bench main.cpp ${gatsbi_bench_suites})
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_exec gatsbi_linux)
+target_link_libraries(gatsbi-bench PRIVATE gatsbi_gtsp)
