@@ -16,3 +16,7 @@ if(TARGET gatsbi-decode)
   target_compile_definitions(vlp16_decode_tool_test PRIVATE GATSBI_DECODE_TOOL="$<TARGET_FILE:gatsbi-decode>")
 endif()
 
+# The lidar_rx shell over in-memory datagram links; counts allocations in the receive path.
+gatsbi_test(vlp16_receiver_test
+  SOURCES receiver_test.cpp
+  LIBS gatsbi_vlp16 gatsbi_sim gatsbi_alloc_counter)
