@@ -1,4 +1,4 @@
-gatsbi_test(firmware_cli_test SOURCES cli_test.cpp LIBS gatsbi_log)
+gatsbi_test(firmware_cli_test SOURCES cli_test.cpp signal_test.cpp LIBS gatsbi_log)
 add_dependencies(firmware_cli_test gatsbi)
 target_compile_definitions(firmware_cli_test PRIVATE GATSBI_EXE="$<TARGET_FILE:gatsbi>")
 
