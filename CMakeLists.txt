@@ -60,6 +60,9 @@ find_package(Threads REQUIRED)
 add_library(gatsbi_octomap INTERFACE)
 target_link_libraries(gatsbi_octomap INTERFACE octomap-static octomath-static)
 set_target_properties(fcl PROPERTIES INTERFACE_LINK_LIBRARIES "ccd;Eigen3::Eigen;octomap-static;octomath-static")
+# libccd's exported link interface is the full path of the libm it was configured against (the
+# shared one for the cross build, which a static link refuses): plain -lm lets each link choose.
+set_target_properties(ccd PROPERTIES IMPORTED_LINK_INTERFACE_LIBRARIES_RELEASE "m" IMPORTED_LINK_INTERFACE_LIBRARIES "m")
 
 # toml++ is used header-only so that the same code builds for every target.
 add_library(gatsbi_tomlpp INTERFACE)
