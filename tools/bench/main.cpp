@@ -41,7 +41,7 @@ struct Suite {
   const char* usage;
 };
 constexpr Suite kSuites[] = {
-    {"sched", gatsbi::bench::runSched, "sched [--seconds S] [--rate-hz R] [--spin-us U] --json FILE"},
+    {"sched", gatsbi::bench::runSched, "sched [--seconds S] [--rate-hz R] [--spin-us U] [--rt-priority P] --json FILE"},
     {"gtsp", gatsbi::bench::runGtsp, "gtsp --dir DIR --budget-ms B [--max-nodes N] [--only NAME,...] [--tours OUTDIR] --json FILE"},
     {"map", gatsbi::bench::runMap, "map --json FILE"},
     {"rrt", gatsbi::bench::runRrt, "rrt --budget-ms B --json FILE"},

@@ -10,6 +10,7 @@
 
 #include "core/exec/scheduler.hpp"
 #include "drivers/linux/monotonic_clock.hpp"
+#include "drivers/linux/realtime.hpp"
 #include "tools/bench/bench.hpp"
 
 namespace gatsbi::bench {
@@ -65,10 +66,18 @@ int runSched(const Args& args) {
   const double seconds = std::atof(args.option("--seconds", "10").c_str());
   const auto rate_hz = static_cast<std::uint32_t>(std::atoi(args.option("--rate-hz", "100").c_str()));
   const auto spin_us = static_cast<exec::TimeUs>(std::atoi(args.option("--spin-us", "200").c_str()));
+  const int rt_priority = std::atoi(args.option("--rt-priority", "0").c_str());
   JsonLines out(args.option("--json"));
   if (!out.ok() || seconds <= 0 || rate_hz == 0) {
     std::fprintf(stderr, "gatsbi-bench sched: bad arguments (need --seconds > 0, --rate-hz > 0, a writable --json)\n");
     return 2;
+  }
+  if (rt_priority > 0) {
+    const std::string e = linux_io::enableRealtime(rt_priority, true);
+    if (!e.empty()) {
+      std::fprintf(stderr, "gatsbi-bench sched: %s\n", e.c_str());
+      return 2;
+    }
   }
   linux_io::MonotonicClock clock;
   clock.setSpinUs(spin_us);
@@ -115,9 +124,9 @@ int runSched(const Args& args) {
   std::snprintf(buf, sizeof buf,
                 "{\"suite\": \"sched\", \"rate_hz\": %u, \"seconds\": %.1f, \"frames\": %" PRIu64 ", \"jitter_p50_us\": %" PRId64
                 ", \"jitter_p99_us\": %" PRId64 ", \"jitter_max_us\": %" PRId64 ", \"slips\": %" PRIu64 ", \"overruns\": %" PRIu64
-                ", \"skipped_frames\": %" PRIu64 ", \"spin_us\": %" PRId64 "}",
+                ", \"skipped_frames\": %" PRIu64 ", \"spin_us\": %" PRId64 ", \"rt_priority\": %d}",
                 rate_hz, seconds, sched.frameStats().frames, p50, p99, max, slips, overruns, sched.frameStats().skipped_frames,
-                static_cast<std::int64_t>(spin_us));
+                static_cast<std::int64_t>(spin_us), rt_priority);
   out.line(buf);
   std::printf("%s\n", buf);
   return 0;
