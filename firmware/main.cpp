@@ -2,6 +2,7 @@
 //   gatsbi --config FILE [--duration-s S]   fly (until SIGINT/SIGTERM, or S seconds)
 //   gatsbi --check-config FILE              validate; exit 0, or 2 with one line per problem
 //   gatsbi --version | --self-test | --help
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +16,8 @@
 #include "drivers/linux/file_storage.hpp"
 #include "drivers/linux/memory.hpp"
 #include "drivers/linux/monotonic_clock.hpp"
+#include "drivers/linux/serial_port.hpp"
+#include "drivers/linux/udp_socket.hpp"
 #include "firmware/setup.hpp"
 #include "firmware/self_test.hpp"
 #include "firmware/topology.hpp"
@@ -24,6 +27,43 @@ namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int) { g_stop = 1; }
+
+// The autopilot's serial port as the topology sees it: kept open by maintain() (an unplugged
+// adapter costs one failed open() per reopen interval, never a block), counters for the log.
+class SerialUpkeep final : public gatsbi::firmware::TransportUpkeep {
+ public:
+  explicit SerialUpkeep(gatsbi::linux_io::SerialPort& port) : port_(port) {}
+  void maintain(gatsbi::exec::TimeUs now_us) override { port_.maintain(now_us); }
+  std::size_t describe(std::span<char> out) const override {
+    const auto& c = port_.counters();
+    using ull = unsigned long long;
+    const int n = std::snprintf(out.data(), out.size(),
+                                "open=%d bytes_in=%llu bytes_out=%llu disconnects=%llu reconnects=%llu "
+                                "open_failures=%llu write_would_block=%llu partial_writes=%llu errors=%llu last_errno=%d",
+                                port_.isOpen() ? 1 : 0, (ull)c.bytes_in, (ull)c.bytes_out, (ull)c.disconnects,
+                                (ull)c.reconnects, (ull)c.open_failures, (ull)c.write_would_block,
+                                (ull)c.partial_writes, (ull)c.errors, c.last_errno);
+    if (n < 0) return 0;
+    return static_cast<std::size_t>(n) < out.size() ? static_cast<std::size_t>(n) : out.size() - 1;
+  }
+
+ private:
+  gatsbi::linux_io::SerialPort& port_;
+};
+
+// Opens one VLP-16 endpoint; on failure says why (flight goes on without it) and returns null.
+gatsbi::exec::Datagram* openLidarSocket(gatsbi::linux_io::UdpSocket& socket, const gatsbi::config::Params& p,
+                                        std::uint16_t port, const char* key, std::string& problem) {
+  gatsbi::linux_io::UdpConfig c;
+  c.bind_address = p.lidar.bind_address;
+  c.port = port;
+  c.sensor_address = p.lidar.sensor_address;
+  const gatsbi::linux_io::UdpOpenResult r = socket.open(c);
+  if (r.ok()) return &socket;
+  problem = std::string("lidar socket ") + key + " " + p.lidar.bind_address + ":" + std::to_string(port) + ": " +
+            gatsbi::linux_io::toString(r.error) + " (" + std::strerror(r.os_errno) + "); running without it";
+  return nullptr;
+}
 
 int usage(int code) {
   std::fprintf(code == 0 ? stdout : stderr,
@@ -85,7 +125,33 @@ int fly(const std::string& config_path, double duration_s) {
   }
   linux_io::MonotonicClock clock;
   clock.setSpinUs(static_cast<exec::TimeUs>(p.exec.wake_spin_us));
-  firmware::Topology topo(p, {clock, log_file}, firmware::versionInfo().version);
+
+  // The autopilot link: a failed first open is not fatal, maintain() keeps trying.
+  linux_io::SerialPort serial;
+  const linux_io::SerialOpenResult serial_open = serial.open({p.mavlink.device, p.mavlink.baud});
+  SerialUpkeep serial_upkeep(serial);
+  std::string serial_problem;
+  if (!serial_open.ok()) {
+    serial_problem = "mavlink.device " + p.mavlink.device + ": " + linux_io::toString(serial_open.error) + " (" +
+                     std::strerror(serial_open.os_errno) + "); retrying every 0.5 s";
+  }
+  linux_io::UdpSocket lidar_data_socket, lidar_position_socket;
+  std::string lidar_data_problem, lidar_position_problem;
+  exec::Datagram* lidar_data = openLidarSocket(lidar_data_socket, p, p.lidar.udp_port, "lidar.udp_port", lidar_data_problem);
+  exec::Datagram* lidar_position =
+      openLidarSocket(lidar_position_socket, p, p.lidar.position_port, "lidar.position_port", lidar_position_problem);
+
+  const auto unix_now_us = std::chrono::duration_cast<std::chrono::microseconds>(
+                               std::chrono::system_clock::now().time_since_epoch()).count();
+  firmware::PlatformIo io{clock, log_file};
+  io.autopilot = &serial;
+  io.autopilot_upkeep = &serial_upkeep;
+  io.lidar_data = lidar_data;
+  io.lidar_position = lidar_position;
+  io.signing_key = setup.signing_key ? &*setup.signing_key : nullptr;
+  io.unix_time_at_clock_zero_us = static_cast<std::uint64_t>(unix_now_us - clock.nowUs());
+  io.echo_events = true;
+  firmware::Topology topo(p, io, firmware::versionInfo().version);
   const auto problems = topo.build(setup.schedule);
   if (!problems.empty()) {
     std::fputs(config::formatProblems(setup.schedule_path, problems).c_str(), stderr);
@@ -94,6 +160,11 @@ int fly(const std::string& config_path, double duration_s) {
   topo.flightLog().writeConfig(clock.nowUs(), setup.config_text);
   topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, firmware::versionLine());
   topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, st.detail);
+  for (const std::string* w : {&serial_problem, &lidar_data_problem, &lidar_position_problem}) {
+    if (w->empty()) continue;
+    topo.flightLog().writeText(clock.nowUs(), log::Severity::kWarning, *w);
+    std::fprintf(stderr, "gatsbi: warning: %s\n", w->c_str());
+  }
 
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
@@ -107,6 +178,18 @@ int fly(const std::string& config_path, double duration_s) {
 
   const exec::IoStatus flushed = topo.shutdown();
   printCounters(topo.scheduler());
+  {
+    char text[1024];
+    std::size_t n = topo.linkTask().describe(text);
+    std::printf("mavlink: %.*s\n", static_cast<int>(n), text);
+    n = serial_upkeep.describe(text);
+    std::printf("mavlink_transport: %.*s\n", static_cast<int>(n), text);
+    n = topo.lidarTelemetry().describe(text);
+    std::printf("lidar: %.*s\n", static_cast<int>(n), text);
+    const auto& m = topo.mission();
+    std::printf("mission: phase %.*s, waypoints reached %llu\n", static_cast<int>(firmware::toString(m.phase()).size()),
+                firmware::toString(m.phase()).data(), static_cast<unsigned long long>(m.counters().waypoints_reached));
+  }
   const exec::ArenaStats a = exec::globalArenaStats();
   std::printf("arena: peak %.1f MiB of %.1f MiB, %llu refused\n", static_cast<double>(a.peak_bytes) / (1 << 20),
               static_cast<double>(a.capacity_bytes) / (1 << 20), static_cast<unsigned long long>(a.failures));

@@ -1,5 +1,10 @@
 #include "firmware/setup.hpp"
 
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include "drivers/linux/files.hpp"
 #include "drivers/sim/stepped_clock.hpp"
 #include "firmware/topology.hpp"
@@ -16,6 +21,38 @@ class DiscardStorage final : public exec::Storage {
 
 void add(LoadedSetup& s, const std::string& source, std::vector<config::Problem> problems) {
   for (auto& p : problems) s.problems.push_back({source, std::move(p)});
+}
+
+constexpr std::size_t kMaxKeyFileBytes = 4096;
+
+// mavlink.signing_key_file: relative to the configuration's folder; owner-only; 32 raw bytes or
+// 64 hex digits. Problems name the key and the file.
+void loadSigningKey(LoadedSetup& s, const std::string& config_path) {
+  const char* key = "mavlink.signing_key_file";
+  const std::string path = config::resolveBeside(config_path, s.params.mavlink.signing_key_file);
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    s.problems.push_back({config_path, {key, "cannot read " + path + ": " + std::strerror(errno)}});
+    return;
+  }
+  const mavlink::KeyFileModeError mode = mavlink::checkKeyFileMode(static_cast<std::uint32_t>(st.st_mode));
+  if (mode != mavlink::KeyFileModeError::kOk) {
+    s.problems.push_back({config_path, {key, path + ": " + mavlink::describe(mode)}});
+    return;
+  }
+  linux_io::FileText text = linux_io::readTextFile(path, kMaxKeyFileBytes);
+  if (!text.text) {
+    s.problems.push_back({config_path, {key, text.error}});
+    return;
+  }
+  mavlink::SigningKey k;
+  const mavlink::KeyError e = mavlink::parseSigningKey(
+      {reinterpret_cast<const std::uint8_t*>(text.text->data()), text.text->size()}, k);
+  if (e != mavlink::KeyError::kOk) {
+    s.problems.push_back({config_path, {key, path + ": " + mavlink::describe(e)}});
+    return;
+  }
+  s.signing_key = k;
 }
 
 }  // namespace
@@ -38,6 +75,11 @@ LoadedSetup loadSetup(const std::string& config_path) {
   add(s, config_path, std::move(loaded.problems));
   s.params = loaded.params;
   if (!s.ok()) return s;  // the schedule path itself may be what is wrong
+
+  if (s.params.mavlink.signing) {
+    loadSigningKey(s, config_path);
+    if (!s.ok()) return s;
+  }
 
   s.schedule_path = config::resolveBeside(config_path, s.params.exec.schedule_file);
   linux_io::FileText sched = linux_io::readTextFile(s.schedule_path, config::kMaxConfigBytes);

@@ -1,12 +1,14 @@
 #pragma once
 // Start-up: read and check the configuration and the schedule it names, the same way for
 // `--check-config` and for flight, so that a configuration that checks clean is one that flies.
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/config/config.hpp"
 #include "core/config/schedule.hpp"
 #include "drivers/linux/file_storage.hpp"
+#include "drivers/mavlink/signing.hpp"
 
 namespace gatsbi::firmware {
 
@@ -20,6 +22,8 @@ struct LoadedSetup {
   std::vector<config::TaskEntry> schedule;
   std::string config_text;
   std::string schedule_path;
+  // The MAVLink signing key, read and checked when mavlink.signing is on.
+  std::optional<mavlink::SigningKey> signing_key;
   std::vector<SourcedProblem> problems;
   bool ok() const { return problems.empty(); }
   // One line per problem, each naming the file and the key.

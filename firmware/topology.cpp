@@ -15,6 +15,41 @@ constexpr std::size_t kPeakLogBytesPerS = 256 * 1024;
 exec::TaskKind toExec(config::TaskKind k) {
   return k == config::TaskKind::kFixed ? exec::TaskKind::kFixed : exec::TaskKind::kAnytime;
 }
+
+static_assert(config::kMaxWaypoints <= kMaxMissionWaypoints, "the mission holds every configured waypoint");
+
+mavlink::LinkConfig linkConfigFrom(const config::Params& p, const PlatformIo& io) {
+  mavlink::LinkConfig c;
+  c.autopilot = p.mavlink.autopilot == config::Autopilot::kPx4 ? mavlink::AutopilotKind::kPx4
+                                                                : mavlink::AutopilotKind::kArdupilot;
+  c.system_id = p.mavlink.system_id;
+  c.component_id = p.mavlink.component_id;
+  c.heartbeat_timeout_us = static_cast<exec::TimeUs>(p.mavlink.heartbeat_timeout_s * 1e6);
+  c.camera_trigger = p.mavlink.camera_trigger == config::CameraTrigger::kImageStartCapture
+                         ? mavlink::CameraTriggerCommand::kImageStartCapture
+                         : mavlink::CameraTriggerCommand::kDigicamControl;
+  // Signing without a key happens only in the --check-config probe (no frame is ever sent there);
+  // flight refuses to start without the key (setup.cpp).
+  c.signing = p.mavlink.signing;
+  if (io.signing_key != nullptr) c.signing_key = *io.signing_key;
+  c.unix_time_at_clock_zero_us = io.unix_time_at_clock_zero_us;
+  return c;
+}
+
+MissionConfig missionConfigFrom(const config::Params& p) {
+  MissionConfig m;
+  m.takeoff_altitude_m = p.vehicle.takeoff_altitude_m;
+  m.tolerance_m = p.mission.waypoint_tolerance_m;
+  m.hold_us = static_cast<exec::TimeUs>(p.mission.hold_s * 1e6);
+  m.home_return = p.mission.home_return;
+  m.max_speed_m_s = p.vehicle.max_speed_m_s;
+  m.waypoint_count = p.mission.waypoints.size() < kMaxMissionWaypoints ? p.mission.waypoints.size() : kMaxMissionWaypoints;
+  for (std::size_t i = 0; i < m.waypoint_count; ++i) {
+    const config::Vec3& w = p.mission.waypoints[i];
+    m.waypoints_enu_m[i] = {w.x, w.y, w.z};
+  }
+  return m;
+}
 }  // namespace
 
 void LogFlushTask::run(exec::Budget&) {
@@ -22,6 +57,10 @@ void LogFlushTask::run(exec::Budget&) {
 }
 
 void TelemetryTask::run(exec::Budget&) { writeAll(); }
+
+void TelemetryTask::addSource(TelemetrySource& source) {
+  if (source_count_ < sources_.size()) sources_[source_count_++] = &source;
+}
 
 void TelemetryTask::writeAll() {
   const exec::TimeUs now_us = clock_.nowUs();
@@ -52,6 +91,7 @@ void TelemetryTask::writeAll() {
   std::snprintf(value, sizeof value, "capacity=%zu used=%zu peak=%zu failures=%llu", a.capacity_bytes, a.used_bytes,
                 a.peak_bytes, static_cast<unsigned long long>(a.failures));
   writer_.write(now_us, log::KvRecord{"arena", value});
+  for (std::size_t i = 0; i < source_count_; ++i) sources_[i]->writeTelemetry(now_us, writer_);
 }
 
 Topology::Topology(const config::Params& params, PlatformIo io, std::string_view build_id)
@@ -61,7 +101,20 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
       writer_(io.log_storage, log_buffer_, log::LogHeaderInfo{build_id, io.clock.nowUs(), 0}),
       scheduler_(io.clock, params.exec.base_rate_hz, params.exec.frame_margin_pct),
       log_flush_(writer_),
-      telemetry_(io.clock, scheduler_, writer_) {}
+      telemetry_(io.clock, scheduler_, writer_),
+      link_logger_(writer_, io.echo_events),
+      link_(linkConfigFrom(params, io), io.autopilot != nullptr ? *io.autopilot : null_stream_, &link_logger_),
+      link_task_(io.clock, link_, io.autopilot_upkeep),
+      setpoint_task_(io.clock, link_),
+      mission_(missionConfigFrom(params), link_, &writer_, io.echo_events),
+      mission_task_(io.clock, mission_),
+      lidar_(vlp16::ReceiverConfig{}, io.lidar_data != nullptr ? *io.lidar_data : null_datagram_, io.lidar_position,
+             scan_sink_),
+      lidar_task_(lidar_),
+      lidar_telemetry_(lidar_, scan_sink_) {
+  telemetry_.addSource(link_task_);
+  telemetry_.addSource(lidar_telemetry_);
+}
 
 std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> table) {
   std::vector<config::Problem> problems;
@@ -73,6 +126,10 @@ std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> 
   Known known[] = {
       {"log_flush", &log_flush_, false},
       {"telemetry", &telemetry_, false},
+      {"mavlink_link", &link_task_, false},
+      {"setpoint_stream", &setpoint_task_, false},
+      {"mission", &mission_task_, false},
+      {"lidar_rx", &lidar_task_, false},
   };
   std::string names;
   for (const auto& k : known) names += (names.empty() ? "" : ", ") + std::string(k.name);

@@ -5,6 +5,7 @@
 //
 // Every task named in the schedule table must be a task of this build, and every task of this
 // build must be in the table: a mismatch is a configuration problem, reported by name.
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -17,6 +18,10 @@
 #include "core/exec/io.hpp"
 #include "core/exec/scheduler.hpp"
 #include "core/log/writer.hpp"
+#include "drivers/mavlink/link.hpp"
+#include "drivers/vlp16/receiver.hpp"
+#include "firmware/flight_tasks.hpp"
+#include "firmware/waypoint_mission.hpp"
 
 namespace gatsbi::firmware {
 
@@ -24,6 +29,16 @@ namespace gatsbi::firmware {
 struct PlatformIo {
   exec::Clock& clock;
   exec::Storage& log_storage;
+  // The autopilot's MAVLink byte stream (a serial port in flight, a memory pipe in SITL); none: a
+  // stream on which nothing arrives (--check-config).
+  exec::ByteStream* autopilot = nullptr;
+  TransportUpkeep* autopilot_upkeep = nullptr;  // called by mavlink_link every frame
+  // The VLP-16's data and position endpoints; none: nothing arrives.
+  exec::Datagram* lidar_data = nullptr;
+  exec::Datagram* lidar_position = nullptr;
+  const mavlink::SigningKey* signing_key = nullptr;  // required when mavlink.signing is on
+  std::uint64_t unix_time_at_clock_zero_us = 0;      // for signing timestamps
+  bool echo_events = false;                          // link and mission events also on stdout
 };
 
 // Writes the flight log buffer to storage at the table's rate.
@@ -44,11 +59,16 @@ class TelemetryTask final : public exec::Task {
   void run(exec::Budget& budget) override;
   // Writes everything now (also used at shutdown).
   void writeAll();
+  // Adds a source of counters to each burst; at most kMaxSources (extra ones are ignored).
+  static constexpr std::size_t kMaxSources = 8;
+  void addSource(TelemetrySource& source);
 
  private:
   const exec::Clock& clock_;
   const exec::Scheduler& scheduler_;
   log::FlightLogWriter& writer_;
+  std::array<TelemetrySource*, kMaxSources> sources_{};
+  std::size_t source_count_ = 0;
 };
 
 class Topology {
@@ -63,6 +83,10 @@ class Topology {
   exec::Scheduler& scheduler() { return scheduler_; }
   log::FlightLogWriter& flightLog() { return writer_; }
   TelemetryTask& telemetry() { return telemetry_; }
+  mavlink::AutopilotLink& link() { return link_; }
+  const MavlinkLinkTask& linkTask() const { return link_task_; }
+  const WaypointMission& mission() const { return mission_; }
+  const LidarTelemetry& lidarTelemetry() const { return lidar_telemetry_; }
 
   // Writes the final counters and flushes the log.
   exec::IoStatus shutdown();
@@ -75,6 +99,18 @@ class Topology {
   exec::Scheduler scheduler_;
   LogFlushTask log_flush_;
   TelemetryTask telemetry_;
+  NullByteStream null_stream_;
+  NullDatagram null_datagram_;
+  LinkEventLogger link_logger_;
+  mavlink::AutopilotLink link_;
+  MavlinkLinkTask link_task_;
+  SetpointStreamTask setpoint_task_;
+  WaypointMission mission_;
+  MissionTask mission_task_;
+  ScanCounterSink scan_sink_;
+  vlp16::Vlp16Receiver lidar_;
+  vlp16::LidarRxTask lidar_task_;
+  LidarTelemetry lidar_telemetry_;
 };
 
 }  // namespace gatsbi::firmware

@@ -153,6 +153,10 @@ constexpr std::array kSchema{
                   "Test mission: [x, y, z] ENU points from home, flown in order (empty: inspect)."),
     flagParam(GATSBI_PARAM(mission, home_return), true,
               "Fly back to home and land when the mission ends."),
+    floatParam(GATSBI_PARAM(mission, waypoint_tolerance_m), "m", 0.5, 0.05, 10.0,
+               "A test-mission waypoint counts as reached within this distance of the vehicle."),
+    floatParam(GATSBI_PARAM(mission, hold_s), "s", 1.0, 0.0, 60.0,
+               "Time the vehicle holds at each reached test-mission waypoint before the next."),
     // [sitl]
     textParam(GATSBI_PARAM(sitl, scene), TextFormat::kNonEmpty, "arch_bridge",
               "Built-in scene name or mesh file of the simulated world."),

@@ -135,6 +135,8 @@ struct Params {
   struct Mission {
     std::vector<Vec3> waypoints;  // ENU metres, at most kMaxWaypoints
     bool home_return = false;
+    double waypoint_tolerance_m = 0.0;
+    double hold_s = 0.0;
     bool operator==(const Mission&) const = default;
   } mission;
 

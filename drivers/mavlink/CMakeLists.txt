@@ -9,3 +9,8 @@ add_library(gatsbi_mavlink STATIC
   sha256.cpp
   signing.cpp)
 target_include_directories(gatsbi_mavlink PUBLIC ${PROJECT_SOURCE_DIR})
+
+# The autopilot link state machine (heartbeat, link health, commands with retries, setpoint
+# stream, NED <-> ENU). Still platform-free: it is handed an exec::ByteStream and the time.
+target_sources(gatsbi_mavlink PRIVATE link.cpp)
+target_link_libraries(gatsbi_mavlink PUBLIC gatsbi_exec)

@@ -134,6 +134,12 @@ TEST(GatsbiCli, AShortFlightLeavesAReadableLog) {
   const Outcome r = run("--config " + f + " --duration-s 1.5");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("log_flush"), std::string::npos) << r.out;  // counters printed at the end
+  // Every task of the schedule ran, the MAVLink and lidar ones included, although neither the
+  // default serial device nor any sensor exists here: a missing device is retried, never fatal.
+  for (const char* task : {"lidar_rx", "mavlink_link", "setpoint_stream", "mission", "telemetry"}) {
+    EXPECT_NE(r.out.find(task), std::string::npos) << task << ": " << r.out;
+  }
+  EXPECT_NE(r.out.find("mavlink: state=waiting"), std::string::npos) << r.out;
   const fs::path log = fs::path(d.path()) / "log" / "flight-0001.log";
   ASSERT_TRUE(fs::exists(log)) << r.out;
   std::ifstream in(log, std::ios::binary);

@@ -23,3 +23,10 @@ if(TARGET gatsbi-decode)
   add_test(NAME mavlink_decode_tool_usage COMMAND $<TARGET_FILE:gatsbi-decode> mavlink)
   set_tests_properties(mavlink_decode_tool_usage PROPERTIES WILL_FAIL TRUE)
 endif()
+
+# The autopilot link state machine against a scripted fake autopilot over an in-memory cable.
+gatsbi_test(mavlink_link_unit
+  SOURCES
+    alloc_counter.cpp
+    link_test.cpp
+  LIBS gatsbi_mavlink gatsbi_sim)

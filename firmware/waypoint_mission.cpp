@@ -1,0 +1,265 @@
+#include "firmware/waypoint_mission.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace gatsbi::firmware {
+namespace {
+
+using mavlink::AutopilotKind;
+using mavlink::CommandResult;
+using mavlink::FlightMode;
+using mavlink::Vec3;
+
+// A take-off that has not reached its altitude in this long has failed.
+constexpr exec::TimeUs kClimbTimeoutUs = 60'000'000;
+// PX4 takes off to AMSL altitude, so the mission waits this long for HOME_POSITION before arming;
+// without it PX4 climbs to its own default height and OFFBOARD finishes the climb.
+constexpr exec::TimeUs kHomeWaitUs = 5'000'000;
+// OFFBOARD refused by the autopilot (the stream looked too young from its side): asked again this
+// many times, kOffboardRetryUs apart, before the mission gives up.
+constexpr int kOffboardAttempts = 5;
+constexpr exec::TimeUs kOffboardRetryUs = 500'000;
+
+double distance(const Vec3& a, const Vec3& b) {
+  const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+bool active(MissionPhase p) { return p >= MissionPhase::kGuided && p <= MissionPhase::kLanding; }
+
+}  // namespace
+
+std::string_view toString(MissionPhase phase) {
+  switch (phase) {
+    case MissionPhase::kIdle: return "idle";
+    case MissionPhase::kWaitLink: return "wait_link";
+    case MissionPhase::kGuided: return "guided";
+    case MissionPhase::kArm: return "arm";
+    case MissionPhase::kTakeoff: return "takeoff";
+    case MissionPhase::kClimb: return "climb";
+    case MissionPhase::kOffboard: return "offboard";
+    case MissionPhase::kFly: return "fly";
+    case MissionPhase::kHold: return "hold";
+    case MissionPhase::kReturn: return "return";
+    case MissionPhase::kLanding: return "landing";
+    case MissionPhase::kDone: return "done";
+    case MissionPhase::kAborted: return "aborted";
+  }
+  return "?";
+}
+
+WaypointMission::WaypointMission(const MissionConfig& config, mavlink::AutopilotLink& link, log::FlightLogWriter* log,
+                                 bool echo)
+    : config_(config),
+      link_(link),
+      log_(log),
+      echo_(echo),
+      phase_(config.waypoint_count == 0 ? MissionPhase::kIdle : MissionPhase::kWaitLink) {
+  if (config_.waypoint_count > kMaxMissionWaypoints) config_.waypoint_count = kMaxMissionWaypoints;
+}
+
+void WaypointMission::note(exec::TimeUs now_us, log::Severity severity, const char* text) {
+  if (log_ != nullptr) log_->writeText(now_us, severity, text);
+  if (echo_) {
+    std::printf("gatsbi: t=%.3f %s\n", static_cast<double>(now_us) / 1e6, text);
+    std::fflush(stdout);
+  }
+}
+
+void WaypointMission::enter(MissionPhase phase, exec::TimeUs now_us) {
+  phase_ = phase;
+  phase_since_us_ = now_us;
+  ticket_ = mavlink::kNoTicket;
+  char text[96];
+  std::snprintf(text, sizeof text, "mission: phase %.*s", static_cast<int>(toString(phase).size()), toString(phase).data());
+  note(now_us, log::Severity::kInfo, text);
+}
+
+void WaypointMission::abort(exec::TimeUs now_us, std::string_view why) {
+  link_.setStreaming(false);
+  char text[160];
+  std::snprintf(text, sizeof text, "mission: aborted in phase %.*s: %.*s", static_cast<int>(toString(phase_).size()),
+                toString(phase_).data(), static_cast<int>(why.size()), why.data());
+  phase_ = MissionPhase::kAborted;
+  phase_since_us_ = now_us;
+  note(now_us, log::Severity::kError, text);
+}
+
+bool WaypointMission::commandDone(exec::TimeUs now_us, std::string_view what, bool& failed) {
+  failed = false;
+  const mavlink::CommandOutcome o = link_.outcome(ticket_);
+  if (o.result == CommandResult::kAccepted) return true;
+  if (o.result == CommandResult::kPending) return false;
+  failed = true;
+  ++counters_.command_failures;
+  char text[128];
+  std::snprintf(text, sizeof text, "%.*s %.*s (MAV_RESULT %u after %u attempts)", static_cast<int>(what.size()),
+                what.data(), static_cast<int>(toString(o.result).size()), toString(o.result).data(), o.mav_result,
+                o.attempts);
+  abort(now_us, text);
+  return false;
+}
+
+Vec3 WaypointMission::target(std::size_t i) const {
+  const Vec3& w = config_.waypoints_enu_m[i];
+  return {home_enu_m_.x + w.x, home_enu_m_.y + w.y, home_enu_m_.z + w.z};
+}
+
+void WaypointMission::holdAt(const Vec3& pos_enu_m) {
+  carrot_enu_m_ = pos_enu_m;
+  link_.setSetpoint({pos_enu_m, {}, yaw_enu_rad_});
+}
+
+void WaypointMission::moveCarrot(const Vec3& target_enu_m, double dt_s) {
+  const Vec3 d{target_enu_m.x - carrot_enu_m_.x, target_enu_m.y - carrot_enu_m_.y, target_enu_m.z - carrot_enu_m_.z};
+  const double len = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+  const double step = config_.max_speed_m_s * dt_s;
+  Vec3 vel{};
+  if (len <= step || len < 1e-9) {
+    carrot_enu_m_ = target_enu_m;
+  } else {
+    const Vec3 u{d.x / len, d.y / len, d.z / len};
+    carrot_enu_m_ = {carrot_enu_m_.x + u.x * step, carrot_enu_m_.y + u.y * step, carrot_enu_m_.z + u.z * step};
+    vel = {u.x * config_.max_speed_m_s, u.y * config_.max_speed_m_s, u.z * config_.max_speed_m_s};
+  }
+  link_.setSetpoint({carrot_enu_m_, vel, yaw_enu_rad_});
+}
+
+void WaypointMission::step(exec::TimeUs now_us) {
+  ++counters_.runs;
+  const double dt_s = have_last_step_ ? static_cast<double>(now_us - last_step_us_) / 1e6 : 0.0;
+  last_step_us_ = now_us;
+  have_last_step_ = true;
+  if (active(phase_) && !link_.up()) {
+    abort(now_us, "autopilot link lost; its failsafe is in charge");
+    return;
+  }
+  const mavlink::VehicleState& v = link_.vehicle();
+  const bool px4 = link_.config().autopilot == AutopilotKind::kPx4;
+  const Vec3 takeoff_point{home_enu_m_.x, home_enu_m_.y, home_enu_m_.z + config_.takeoff_altitude_m};
+  bool failed = false;
+  switch (phase_) {
+    case MissionPhase::kIdle:
+    case MissionPhase::kDone:
+    case MissionPhase::kAborted:
+      return;
+    case MissionPhase::kWaitLink:
+      if (!link_.up() || !v.position_valid) return;
+      if (px4 && !v.home_valid) {
+        if (wait_home_since_us_ < 0) wait_home_since_us_ = now_us;
+        if (now_us - wait_home_since_us_ < kHomeWaitUs) return;
+      }
+      home_enu_m_ = v.pos_enu_m;
+      yaw_enu_rad_ = v.yaw_valid ? v.yaw_enu_rad : 0.0;
+      {
+        char text[128];
+        std::snprintf(text, sizeof text, "mission: home at (%.2f, %.2f, %.2f) ENU, %zu waypoints", home_enu_m_.x,
+                      home_enu_m_.y, home_enu_m_.z, config_.waypoint_count);
+        note(now_us, log::Severity::kInfo, text);
+      }
+      enter(px4 ? MissionPhase::kArm : MissionPhase::kGuided, now_us);
+      return;
+    case MissionPhase::kGuided:
+      if (ticket_ == mavlink::kNoTicket) ticket_ = link_.requestMode(FlightMode::kGuided);
+      if (ticket_ != mavlink::kNoTicket && commandDone(now_us, "GUIDED", failed)) enter(MissionPhase::kArm, now_us);
+      return;
+    case MissionPhase::kArm:
+      if (ticket_ == mavlink::kNoTicket) ticket_ = link_.arm(true);
+      if (ticket_ != mavlink::kNoTicket && commandDone(now_us, "arm", failed) && v.armed) {
+        enter(MissionPhase::kTakeoff, now_us);
+      }
+      return;
+    case MissionPhase::kTakeoff:
+      if (ticket_ == mavlink::kNoTicket) {
+        ticket_ = link_.takeoff(config_.takeoff_altitude_m);
+        if (px4) {
+          // PX4 will not enter OFFBOARD before setpoints flow: start them now, holding the
+          // take-off point, so the stream has run long enough by the time the climb is done.
+          holdAt(takeoff_point);
+          link_.setStreaming(true);
+        }
+      }
+      if (ticket_ != mavlink::kNoTicket && commandDone(now_us, "takeoff", failed)) enter(MissionPhase::kClimb, now_us);
+      return;
+    case MissionPhase::kClimb:
+      if (v.mode == FlightMode::kTakeoff) seen_takeoff_mode_ = true;
+      // On PX4 the take-off is also done when PX4 says so (back to hold at its own height, e.g.
+      // its default when the AMSL target was unknown): OFFBOARD then climbs the rest.
+      if (v.pos_enu_m.z >= takeoff_point.z - config_.tolerance_m ||
+          (px4 && seen_takeoff_mode_ && v.mode == FlightMode::kHold)) {
+        if (px4) {
+          enter(MissionPhase::kOffboard, now_us);
+        } else {
+          holdAt(takeoff_point);
+          link_.setStreaming(true);
+          index_ = 0;
+          enter(MissionPhase::kFly, now_us);
+        }
+      } else if (now_us - phase_since_us_ > kClimbTimeoutUs) {
+        abort(now_us, "take-off did not reach its altitude");
+      }
+      return;
+    case MissionPhase::kOffboard:
+      if (ticket_ == mavlink::kNoTicket) {
+        if (now_us < retry_at_us_) return;
+        ticket_ = link_.requestMode(FlightMode::kGuided);
+        if (ticket_ == mavlink::kNoTicket) {
+          ++counters_.offboard_waits;  // the stream has not run for long enough yet
+          return;
+        }
+      }
+      {
+        const mavlink::CommandOutcome o = link_.outcome(ticket_);
+        if (o.result == CommandResult::kRejected && ++offboard_rejections_ < kOffboardAttempts) {
+          ticket_ = mavlink::kNoTicket;  // ask again shortly
+          retry_at_us_ = now_us + kOffboardRetryUs;
+          return;
+        }
+      }
+      if (commandDone(now_us, "OFFBOARD", failed)) {
+        index_ = 0;
+        enter(MissionPhase::kFly, now_us);
+      }
+      return;
+    case MissionPhase::kFly: {
+      const Vec3 t = target(index_);
+      moveCarrot(t, dt_s);
+      if (distance(v.pos_enu_m, t) <= config_.tolerance_m) {
+        ++counters_.waypoints_reached;
+        char text[160];
+        std::snprintf(text, sizeof text, "mission: waypoint %zu of %zu reached at (%.2f, %.2f, %.2f) ENU", index_ + 1,
+                      config_.waypoint_count, v.pos_enu_m.x, v.pos_enu_m.y, v.pos_enu_m.z);
+        note(now_us, log::Severity::kInfo, text);
+        hold_until_us_ = now_us + config_.hold_us;
+        holdAt(t);
+        enter(MissionPhase::kHold, now_us);
+      }
+      return;
+    }
+    case MissionPhase::kHold:
+      if (now_us < hold_until_us_) return;
+      if (++index_ < config_.waypoint_count) {
+        enter(MissionPhase::kFly, now_us);
+        return;
+      }
+      enter(MissionPhase::kReturn, now_us);
+      return;
+    case MissionPhase::kReturn:
+      if (ticket_ == mavlink::kNoTicket) ticket_ = config_.home_return ? link_.returnToLaunch() : link_.land();
+      if (ticket_ != mavlink::kNoTicket && commandDone(now_us, config_.home_return ? "RTL" : "land", failed)) {
+        enter(MissionPhase::kLanding, now_us);
+      }
+      return;
+    case MissionPhase::kLanding:
+      if (v.mode == FlightMode::kRtl || v.mode == FlightMode::kLand) link_.setStreaming(false);
+      if (!v.armed) {
+        link_.setStreaming(false);
+        note(now_us, log::Severity::kInfo, "mission: complete, landed and disarmed");
+        enter(MissionPhase::kDone, now_us);
+      }
+      return;
+  }
+}
+
+}  // namespace gatsbi::firmware

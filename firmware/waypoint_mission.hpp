@@ -1,0 +1,115 @@
+#pragma once
+// The bench's fixed-route mission (mission.waypoints): take off to vehicle.takeoff_altitude_m,
+// fly the ENU waypoints (relative to where the vehicle armed) in order, hold briefly at each,
+// then RTL (mission.home_return) or land. Everything goes through the AutopilotLink; this class
+// only decides what to ask for next, so it runs the same on the bench, in SITL and in tests.
+//
+// PX4:       arm → NAV_TAKEOFF → climb (setpoints already streaming, holding the take-off point)
+//            → OFFBOARD once the link says the stream has run ≥ 1 s → waypoints → RTL / LAND.
+// ArduPilot: GUIDED → arm → NAV_TAKEOFF → climb → setpoints → waypoints → RTL / LAND.
+// The setpoint moves toward the current waypoint at vehicle.max_speed_m_s (a carrot), so the
+// autopilot is never handed a jump of the whole leg. A lost link aborts the mission: the
+// autopilot's own failsafe is in charge then, and the mission does not resume on its own.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "core/exec/clock.hpp"
+#include "core/exec/scheduler.hpp"
+#include "core/log/writer.hpp"
+#include "drivers/mavlink/link.hpp"
+
+namespace gatsbi::firmware {
+
+inline constexpr std::size_t kMaxMissionWaypoints = 256;  // config::kMaxWaypoints
+
+struct MissionConfig {
+  double takeoff_altitude_m = 3.0;
+  double tolerance_m = 0.5;
+  exec::TimeUs hold_us = 1'000'000;
+  bool home_return = true;
+  double max_speed_m_s = 2.0;
+  std::array<mavlink::Vec3, kMaxMissionWaypoints> waypoints_enu_m{};  // from home
+  std::size_t waypoint_count = 0;
+};
+
+enum class MissionPhase : std::uint8_t {
+  kIdle,         // no waypoints: nothing to fly
+  kWaitLink,     // waiting for the autopilot and a position
+  kGuided,       // ArduPilot: asking for GUIDED before arming
+  kArm,
+  kTakeoff,
+  kClimb,
+  kOffboard,     // PX4: asking for OFFBOARD once the stream has run long enough
+  kFly,
+  kHold,
+  kReturn,       // RTL or LAND requested
+  kLanding,
+  kDone,
+  kAborted,
+};
+std::string_view toString(MissionPhase phase);
+
+struct MissionCounters {
+  std::uint64_t runs = 0;
+  std::uint64_t waypoints_reached = 0;
+  std::uint64_t command_failures = 0;
+  std::uint64_t offboard_waits = 0;  // runs in which the link refused OFFBOARD for want of stream
+};
+
+class WaypointMission {
+ public:
+  // log may be null. echo: also print each message on stdout (the flight program does).
+  WaypointMission(const MissionConfig& config, mavlink::AutopilotLink& link, log::FlightLogWriter* log, bool echo);
+
+  void step(exec::TimeUs now_us);
+
+  MissionPhase phase() const { return phase_; }
+  std::size_t waypointIndex() const { return index_; }
+  const mavlink::Vec3& homeEnu() const { return home_enu_m_; }
+  const MissionCounters& counters() const { return counters_; }
+
+ private:
+  void enter(MissionPhase phase, exec::TimeUs now_us);
+  void abort(exec::TimeUs now_us, std::string_view why);
+  // Follows a command ticket: true once accepted; false while pending; aborts on failure.
+  bool commandDone(exec::TimeUs now_us, std::string_view what, bool& failed);
+  void holdAt(const mavlink::Vec3& pos_enu_m);
+  void moveCarrot(const mavlink::Vec3& target_enu_m, double dt_s);
+  mavlink::Vec3 target(std::size_t i) const;
+  void note(exec::TimeUs now_us, log::Severity severity, const char* text);
+
+  MissionConfig config_;
+  mavlink::AutopilotLink& link_;
+  log::FlightLogWriter* log_;
+  bool echo_;
+  MissionPhase phase_;
+  exec::TimeUs phase_since_us_ = 0;
+  exec::TimeUs last_step_us_ = 0;
+  bool have_last_step_ = false;
+  mavlink::CommandTicket ticket_ = mavlink::kNoTicket;
+  mavlink::Vec3 home_enu_m_{};
+  double yaw_enu_rad_ = 0.0;
+  mavlink::Vec3 carrot_enu_m_{};
+  std::size_t index_ = 0;
+  exec::TimeUs hold_until_us_ = 0;
+  exec::TimeUs wait_home_since_us_ = -1;
+  bool seen_takeoff_mode_ = false;
+  int offboard_rejections_ = 0;
+  exec::TimeUs retry_at_us_ = 0;
+  MissionCounters counters_{};
+};
+
+// The scheduler's mission task.
+class MissionTask final : public exec::Task {
+ public:
+  MissionTask(const exec::Clock& clock, WaypointMission& mission) : clock_(clock), mission_(mission) {}
+  void run(exec::Budget&) override { mission_.step(clock_.nowUs()); }
+
+ private:
+  const exec::Clock& clock_;
+  WaypointMission& mission_;
+};
+
+}  // namespace gatsbi::firmware
