@@ -16,6 +16,7 @@
 #include "drivers/linux/file_storage.hpp"
 #include "drivers/linux/memory.hpp"
 #include "drivers/linux/monotonic_clock.hpp"
+#include "drivers/linux/realtime.hpp"
 #include "drivers/linux/serial_port.hpp"
 #include "drivers/linux/udp_socket.hpp"
 #include "firmware/setup.hpp"
@@ -160,7 +161,13 @@ int fly(const std::string& config_path, double duration_s) {
   topo.flightLog().writeConfig(clock.nowUs(), setup.config_text);
   topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, firmware::versionLine());
   topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, st.detail);
-  for (const std::string* w : {&serial_problem, &lidar_data_problem, &lidar_position_problem}) {
+  // Real-time scheduling last, once everything that allocates or opens files at start-up is done.
+  std::string realtime_problem;
+  if (p.exec.realtime_priority > 0) {
+    realtime_problem = linux_io::enableRealtime(static_cast<int>(p.exec.realtime_priority), true);
+    if (!realtime_problem.empty()) realtime_problem = "exec.realtime_priority: " + realtime_problem + "; running without it";
+  }
+  for (const std::string* w : {&serial_problem, &lidar_data_problem, &lidar_position_problem, &realtime_problem}) {
     if (w->empty()) continue;
     topo.flightLog().writeText(clock.nowUs(), log::Severity::kWarning, *w);
     std::fprintf(stderr, "gatsbi: warning: %s\n", w->c_str());

@@ -54,6 +54,8 @@ constexpr std::array kSchema{
              "Part of the memory budget the voxel map may use before it degrades."),
     intParam(GATSBI_PARAM(exec, wake_spin_us), "us", 200, 0, 2000,
              "Spin this long before each frame instead of sleeping: trades CPU for frame-start jitter."),
+    intParam(GATSBI_PARAM(exec, realtime_priority), "", 0, 0, 99,
+             "SCHED_FIFO priority of the executive with all memory locked; 0 keeps normal scheduling."),
     // [log]
     textParam(GATSBI_PARAM(log, dir), TextFormat::kNonEmpty, "log",
               "Folder of the flight log and checkpoint; relative to the working directory."),

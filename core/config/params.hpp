@@ -54,6 +54,7 @@ struct Params {
     std::uint32_t memory_budget_mib = 0;
     std::uint32_t map_share_mib = 0;
     std::uint32_t wake_spin_us = 0;
+    std::uint32_t realtime_priority = 0;
     bool operator==(const Exec&) const = default;
   } exec;
 
