@@ -13,6 +13,7 @@
 #include "core/exec/alloc_hooks.hpp"
 #include "core/exec/arena.hpp"
 #include "core/log/records.hpp"
+#include "drivers/linux/background_sync.hpp"
 #include "drivers/linux/file_storage.hpp"
 #include "drivers/linux/memory.hpp"
 #include "drivers/linux/monotonic_clock.hpp"
@@ -144,7 +145,9 @@ int fly(const std::string& config_path, double duration_s) {
 
   const auto unix_now_us = std::chrono::duration_cast<std::chrono::microseconds>(
                                std::chrono::system_clock::now().time_since_epoch()).count();
-  firmware::PlatformIo io{clock, log_file};
+  // fdatasync takes milliseconds: it runs on a thread of its own, never inside a frame.
+  linux_io::BackgroundSync log_sync(log_file);
+  firmware::PlatformIo io{clock, log_sync};
   io.autopilot = &serial;
   io.autopilot_upkeep = &serial_upkeep;
   io.lidar_data = lidar_data;
@@ -183,7 +186,12 @@ int fly(const std::string& config_path, double duration_s) {
   const exec::TimeUs end_us = duration_s > 0 ? clock.nowUs() + static_cast<exec::TimeUs>(duration_s * 1e6) : -1;
   while (g_stop == 0 && (end_us < 0 || clock.nowUs() < end_us)) topo.scheduler().runFrame();
 
-  const exec::IoStatus flushed = topo.shutdown();
+  exec::IoStatus flushed = topo.shutdown();
+  if (flushed == exec::IoStatus::kOk) flushed = log_sync.syncNow();  // durable before we exit
+  const linux_io::BackgroundSyncCounters sync_counters = log_sync.counters();
+  std::printf("log sync: %llu syncs, %llu coalesced, %llu failed, slowest %lld us\n",
+              static_cast<unsigned long long>(sync_counters.syncs), static_cast<unsigned long long>(sync_counters.coalesced),
+              static_cast<unsigned long long>(sync_counters.failures), static_cast<long long>(sync_counters.max_sync_us));
   printCounters(topo.scheduler());
   {
     char text[1024];

@@ -47,6 +47,8 @@ class FileStorage final : public exec::Storage {
 
   // Size of the file: its size at open() plus what was appended since.
   std::uint64_t sizeBytes() const { return size_bytes_; }
+  // The descriptor (-1 when closed), for BackgroundSync's fdatasync from its own thread.
+  int fd() const { return fd_; }
   const FileStorageCounters& counters() const { return counters_; }
 
  private:

@@ -10,3 +10,6 @@ gatsbi_test(linux_serial_port_test
 gatsbi_test(sim_memory_transport_test
   SOURCES memory_transport_test.cpp
   LIBS gatsbi_sim gatsbi_alloc_counter)
+gatsbi_test(linux_background_sync_test
+  SOURCES background_sync_test.cpp
+  LIBS gatsbi_linux)
