@@ -3,4 +3,5 @@ file(GLOB gatsbi_bench_suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_be
 add_executable(gatsbi-bench main.cpp ${gatsbi_bench_suites})
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_exec gatsbi_linux)
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_gtsp)
+target_link_libraries(gatsbi-bench PRIVATE gatsbi_map)
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_vlp16)

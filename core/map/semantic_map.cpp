@@ -1,0 +1,873 @@
+#include "core/map/semantic_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <new>
+
+#include "core/map/morton.hpp"
+
+namespace gatsbi::map {
+namespace {
+
+constexpr double kMiB = 1024.0 * 1024.0;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::size_t kMinBitsetWords = 1024;  // 64 Ki voxels
+constexpr std::size_t kMinBatch = 4096;
+constexpr std::size_t kMinPoints = 4096;
+constexpr std::int64_t kTailSteps = 4;
+constexpr std::size_t kSliceUpdates = 16384;
+constexpr std::int64_t kMaxBitsetPasses = 16;  // see the end-of-ray test in traceRaysInBox
+
+float logOddsOf(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
+
+double clampSetting(double value, double lo, double hi, double fallback, const char* name, std::string& problems) {
+  if (std::isnan(value)) {
+    problems += std::string(name) + ": not a number, using default\n";
+    return fallback;
+  }
+  if (value < lo || value > hi) {
+    problems += std::string(name) + ": " + std::to_string(value) + " outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]\n";
+    return std::clamp(value, lo, hi);
+  }
+  return value;
+}
+
+std::uint64_t blockVoxels(unsigned depth) { return 1ull << (3u * (kTreeDepth - depth)); }
+
+}  // namespace
+
+std::uint64_t LabelCounts::of(Label l) const {
+  switch (l) {
+    case Label::kFree: return free;
+    case Label::kObstacle: return obstacle;
+    case Label::kInfraUninspected: return infra_uninspected;
+    case Label::kInfraInspected: return infra_inspected;
+    default: return 0;
+  }
+}
+
+SemanticMap::SemanticMap(const MapConfig& config)
+    : config_(config), segmenter_(config.segmentation), tree_(std::clamp(std::isnan(config.resolution_m) ? 1.0 : config.resolution_m,
+                                                                          MapConfig::kMinResolutionM, MapConfig::kMaxResolutionM)) {
+  applyConfig(config);
+  allocateScratch();
+}
+
+SemanticMap::~SemanticMap() = default;
+
+void SemanticMap::applyConfig(const MapConfig& in) {
+  std::string& p = config_problems_;
+  MapConfig& c = config_;
+  c.resolution_m = clampSetting(in.resolution_m, MapConfig::kMinResolutionM, MapConfig::kMaxResolutionM, 1.0, "resolution_m", p);
+  c.max_range_m = clampSetting(in.max_range_m, 1.0, MapConfig::kMaxRangeLimitM, 100.0, "max_range_m", p);
+  c.min_range_m = clampSetting(in.min_range_m, 0.0, c.max_range_m, 0.1, "min_range_m", p);
+  c.prob_hit = clampSetting(in.prob_hit, 0.5, 0.999, 0.7, "prob_hit", p);
+  c.prob_miss = clampSetting(in.prob_miss, 0.001, 0.5, 0.4, "prob_miss", p);
+  c.clamp_min = clampSetting(in.clamp_min, 0.001, 0.5, 0.1192, "clamp_min", p);
+  c.clamp_max = clampSetting(in.clamp_max, 0.5, 0.999, 0.971, "clamp_max", p);
+  c.occupancy_threshold = clampSetting(in.occupancy_threshold, c.clamp_min, c.clamp_max, 0.5, "occupancy_threshold", p);
+  c.memory_mib = clampSetting(in.memory_mib, 1.0, 1 << 20, 64.0, "memory_mib", p);
+  c.ray_bitset_mib = clampSetting(in.ray_bitset_mib, 0.0625, 1024.0, 4.0, "ray_bitset_mib", p);
+  c.keep_radius_m = clampSetting(in.keep_radius_m, 0.0, 1e5, 30.0, "keep_radius_m", p);
+  c.high_water = clampSetting(in.high_water, 0.1, 1.0, 0.9, "high_water", p);
+  c.low_water = clampSetting(in.low_water, 0.05, c.high_water, 0.6, "low_water", p);
+  c.batch_updates = std::clamp<std::size_t>(in.batch_updates, kMinBatch, std::size_t{1} << 26);
+  c.max_points_per_pass = std::clamp<std::size_t>(in.max_points_per_pass, kMinPoints, std::size_t{1} << 24);
+  if (in.mission_volume_enu_m && !in.mission_volume_enu_m->valid()) {
+    p += "mission_volume_enu_m: invalid box, ignored\n";
+    c.mission_volume_enu_m.reset();
+  }
+  if (segmenter_.rejectedPrisms() > 0) p += "segmentation.infrastructure_prisms: " + std::to_string(segmenter_.rejectedPrisms()) + " rejected\n";
+
+  res_m_ = tree_.getResolution();
+  inv_res_ = 1.0 / res_m_;
+  tree_.setProbHit(c.prob_hit);
+  tree_.setProbMiss(c.prob_miss);
+  tree_.setClampingThresMin(c.clamp_min);
+  tree_.setClampingThresMax(c.clamp_max);
+  tree_.setOccupancyThres(c.occupancy_threshold);
+  hit_log_ = logOddsOf(c.prob_hit);
+  miss_log_ = logOddsOf(c.prob_miss);
+  clamp_min_log_ = logOddsOf(c.clamp_min);
+  clamp_max_log_ = logOddsOf(c.clamp_max);
+  occ_log_ = logOddsOf(c.occupancy_threshold);
+
+  if (c.mission_volume_enu_m) {
+    has_mission_ = true;
+    const auto lo = indexAt(c.mission_volume_enu_m->min_m.cwiseMax(Eigen::Vector3d::Constant(kMinIndex * res_m_)));
+    const auto hi = indexAt(c.mission_volume_enu_m->max_m.cwiseMin(Eigen::Vector3d::Constant(kMaxIndex * res_m_)));
+    if (lo && hi) {
+      mission_box_ = Box{{lo->i + kKeyOffset, lo->j + kKeyOffset, lo->k + kKeyOffset}, {hi->i + kKeyOffset, hi->j + kKeyOffset, hi->k + kKeyOffset}};
+    } else {
+      has_mission_ = false;
+    }
+  }
+  share_bytes_ = static_cast<std::size_t>(c.memory_mib * kMiB);
+}
+
+void SemanticMap::allocateScratch() {
+  // The scratch may take at most half of the share; shrink it proportionally when the share is small.
+  std::size_t bitset_words = static_cast<std::size_t>(config_.ray_bitset_mib * kMiB) / 8;
+  std::size_t batch = config_.batch_updates;
+  std::size_t points = config_.max_points_per_pass;
+  auto bytes = [&] { return bitset_words * 8 + batch * 16 + 4096 * 4 + points * (sizeof(Ray) + 8); };
+  while (bytes() > share_bytes_ / 2 && (bitset_words > kMinBitsetWords || batch > kMinBatch || points > kMinPoints)) {
+    bitset_words = std::max(kMinBitsetWords, bitset_words / 2);
+    batch = std::max(kMinBatch, batch / 2);
+    points = std::max(kMinPoints, points / 2);
+  }
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    try {
+      bits_.assign(bitset_words, 0);
+      batch_.assign(batch, 0);
+      sort_tmp_.assign(batch, 0);
+      radix_count_.assign(4096, 0);
+      rays_.assign(points, Ray{});
+      endpoints_.assign(points, 0);
+      break;
+    } catch (const std::bad_alloc&) {
+      ++counters_.alloc_failures;
+      bits_ = {};
+      batch_ = {};
+      sort_tmp_ = {};
+      radix_count_ = {};
+      rays_ = {};
+      endpoints_ = {};
+      bitset_words = kMinBitsetWords;
+      batch = kMinBatch;
+      points = kMinPoints;
+    }
+  }
+  if (rays_.empty()) config_problems_ += "scratch: allocation failed, scans will be refused\n";
+  config_.batch_updates = batch_.size();
+  config_.max_points_per_pass = rays_.size();
+  scratch_bytes_ = bits_.size() * 8 + (batch_.size() + sort_tmp_.size()) * 8 + radix_count_.size() * 4 + rays_.size() * sizeof(Ray) +
+                   endpoints_.size() * 8;
+  tree_cap_bytes_ = share_bytes_ > scratch_bytes_ ? share_bytes_ - scratch_bytes_ : 0;
+  tree_.setCapBytes(tree_cap_bytes_);
+  // The pool's chunk tables come out of the tree's part too.
+  scratch_bytes_ += tree_.tableBytes();
+  tree_cap_bytes_ = share_bytes_ > scratch_bytes_ ? share_bytes_ - scratch_bytes_ : 0;
+  tree_.setCapBytes(tree_cap_bytes_);
+}
+
+void SemanticMap::setVehiclePosition(const Eigen::Vector3d& p_enu_m) {
+  if (p_enu_m.allFinite()) vehicle_enu_m_ = p_enu_m;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Scan integration
+
+ScanStats SemanticMap::integrateScan(const ScanInput& scan) {
+  ScanStats stats;
+  try {
+    stats = integrateImpl(scan);
+  } catch (...) {
+    // Nothing in the integration allocates (the tree pool reports refusals as values); this is a
+    // last line so that no exception reaches the caller.
+    ++counters_.alloc_failures;
+    stats.status = ScanStatus::kOutOfMemory;
+  }
+  ++counters_.scans;
+  counters_.points += stats.points;
+  counters_.rejected_nonfinite += stats.rejected_nonfinite;
+  counters_.rejected_near_origin += stats.rejected_near_origin;
+  counters_.beyond_max_range += stats.beyond_max_range;
+  counters_.clipped_at_boundary += stats.clipped_at_boundary;
+  counters_.free_updates += stats.free_updates;
+  counters_.occupied_updates += stats.occupied_updates;
+  counters_.scan_splits += stats.splits;
+  counters_.pool_refusals = tree_.refusedAllocations();
+  if (stats.status == ScanStatus::kRejectedPose) ++counters_.scans_rejected_pose;
+  if (stats.status == ScanStatus::kEmpty) ++counters_.scans_empty;
+  noteTreeBytes();
+  return stats;
+}
+
+ScanStats SemanticMap::integrateImpl(const ScanInput& scan) {
+  ScanStats stats;
+  const std::size_t n = scan.points_enu_m.size();
+  stats.points = n;
+  if (n == 0) {
+    stats.status = ScanStatus::kEmpty;
+    return stats;
+  }
+  const Eigen::Vector3d o = scan.origin_enu_m;
+  const std::optional<VoxelIndex> ov = o.allFinite() ? indexAt(o) : std::nullopt;
+  if (!ov || rays_.empty()) {
+    stats.status = ScanStatus::kRejectedPose;
+    return stats;
+  }
+  setVehiclePosition(o);
+  const bool use_classes = !scan.classes.empty() && scan.classes.size() == n;
+  if (!scan.classes.empty() && !use_classes) ++counters_.class_size_mismatch;
+
+  const double lo_m = kMinIndex * res_m_, hi_m = (kMaxIndex + 1.0) * res_m_;
+  const double margin_m = res_m_ * 1e-3;
+  const double max_range = config_.max_range_m, min_range = config_.min_range_m;
+  const std::size_t cap = rays_.size();
+  const std::uint64_t dropped_before = counters_.dropped_updates_memory + counters_.dropped_updates_outside_mission;
+
+  for (std::size_t start = 0; start < n; start += cap) {
+    if (start > 0) ++stats.splits;
+    const std::size_t stop = std::min(n, start + cap);
+    Box bbox{{ov->i, ov->j, ov->k}, {ov->i, ov->j, ov->k}};
+    std::size_t count = 0;
+    const Eigen::Vector3f of = o.cast<float>();
+    for (std::size_t idx = start; idx < stop; ++idx) {
+      const Eigen::Vector3f& pf = scan.points_enu_m[idx];
+      const Eigen::Vector3d p = pf.cast<double>();
+      if (!p.allFinite()) {
+        ++stats.rejected_nonfinite;
+        continue;
+      }
+      // Range and truncation in float, as OctoMap computes them from its float points, so that
+      // both cut a long return at the same place.
+      const float dx = pf.x() - of.x(), dy = pf.y() - of.y(), dz = pf.z() - of.z();
+      double len = std::sqrt(static_cast<double>(dx * dx + dy * dy + dz * dz));
+      const bool float_overflow = !std::isfinite(len);
+      if (float_overflow) len = (p - o).norm();  // a huge but finite return: beyond range
+      if (!std::isfinite(len)) {
+        ++stats.rejected_nonfinite;
+        continue;
+      }
+      if (len < min_range || len == 0.0) {
+        ++stats.rejected_near_origin;
+        continue;
+      }
+      std::uint32_t flags = kRayHit;
+      Eigen::Vector3d e = p;
+      if (len > max_range) {
+        const float lf = static_cast<float>(len), rf = static_cast<float>(max_range);
+        e = float_overflow ? Eigen::Vector3d(o + (p - o) * (max_range / len))
+                           : Eigen::Vector3d(of.x() + dx / lf * rf, of.y() + dy / lf * rf, of.z() + dz / lf * rf);
+        flags = 0;
+        ++stats.beyond_max_range;
+      }
+      // A ray leaving the map is cut at the map's edge (o is inside, so t < 1 exists).
+      double t = 1.0;
+      for (int a = 0; a < 3; ++a) {
+        const double da = e[a] - o[a];
+        if (e[a] >= hi_m - margin_m) t = std::min(t, (hi_m - margin_m - o[a]) / da);
+        if (e[a] <= lo_m + margin_m) t = std::min(t, (lo_m + margin_m - o[a]) / da);
+      }
+      if (t < 1.0) {
+        e = o + (e - o) * std::max(0.0, t);
+        if (flags & kRayHit) ++stats.clipped_at_boundary;
+        flags = 0;
+      }
+      if (flags & kRayHit) {
+        const PointRole role = segmenter_.classify(p, use_classes ? scan.classes[idx] : PointClass::kUnknown);
+        if (p.z() < config_.segmentation.ground_height_m) ++stats.ground_points;
+        if (role == PointRole::kGroundDropped) flags = 0;
+        if (role == PointRole::kInfrastructure) {
+          flags |= kRayInfra;
+          ++stats.infrastructure_points;
+        }
+      }
+      Ray& r = rays_[count];
+      r.end[0] = static_cast<float>(e.x());
+      r.end[1] = static_cast<float>(e.y());
+      r.end[2] = static_cast<float>(e.z());
+      r.flags = flags;
+      const auto ev = indexAt(Eigen::Vector3d(r.end[0], r.end[1], r.end[2]));
+      if (!ev) {  // only a float rounding at the very edge can get here
+        ++stats.clipped_at_boundary;
+        continue;
+      }
+      const std::int32_t evv[3] = {ev->i, ev->j, ev->k};
+      for (int a = 0; a < 3; ++a) {
+        bbox.lo[a] = std::min(bbox.lo[a], evv[a]);
+        bbox.hi[a] = std::max(bbox.hi[a], evv[a]);
+      }
+      ++count;
+    }
+    stats.points_used += count;
+    if (count > 0) integratePass(o, count, bbox, stats);
+  }
+  const std::uint64_t dropped_after = counters_.dropped_updates_memory + counters_.dropped_updates_outside_mission;
+  stats.dropped_updates = static_cast<std::size_t>(dropped_after - dropped_before);
+  if (stats.dropped_updates > 0 || stats.splits > 0) stats.status = ScanStatus::kPartial;
+  return stats;
+}
+
+void SemanticMap::integratePass(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& bbox, ScanStats& stats) {
+  const std::int64_t nx = bbox.hi[0] - bbox.lo[0] + 1, ny = bbox.hi[1] - bbox.lo[1] + 1, nz = bbox.hi[2] - bbox.lo[2] + 1;
+  const std::int64_t row_bits = (nx + 63) / 64 * 64;
+  const std::int64_t cap_bits = static_cast<std::int64_t>(bits_.size()) * 64;
+  std::int64_t band_y = ny, band_z = nz;
+  if (row_bits * ny * nz > cap_bits) {
+    if (row_bits * ny <= cap_bits) {
+      band_z = cap_bits / (row_bits * ny);
+    } else {
+      band_z = 1;
+      band_y = std::max<std::int64_t>(1, cap_bits / row_bits);
+    }
+  }
+  const bool clip = band_y < ny || band_z < nz;
+  std::size_t batch_n = 0;
+  const std::int32_t off = kKeyOffset;
+  const std::int64_t passes = ((ny + band_y - 1) / band_y) * ((nz + band_z - 1) / band_z);
+  if (passes > kMaxBitsetPasses) {
+    // A box far larger than the bitset (long range at a fine resolution): trace every ray once and
+    // de-duplicate by sorting instead. Bounded work, same result (the batch may split the scan).
+    integrateSparse(origin, ray_count, stats);
+    return;
+  }
+  for (std::int64_t z0 = 0; z0 < nz; z0 += band_z) {
+    for (std::int64_t y0 = 0; y0 < ny; y0 += band_y) {
+      Box sub{{bbox.lo[0], static_cast<std::int32_t>(bbox.lo[1] + y0), static_cast<std::int32_t>(bbox.lo[2] + z0)},
+              {bbox.hi[0], static_cast<std::int32_t>(std::min<std::int64_t>(bbox.hi[1], bbox.lo[1] + y0 + band_y - 1)),
+               static_cast<std::int32_t>(std::min<std::int64_t>(bbox.hi[2], bbox.lo[2] + z0 + band_z - 1))}};
+      ++stats.passes;
+      const std::int64_t sny = sub.hi[1] - sub.lo[1] + 1, snz = sub.hi[2] - sub.lo[2] + 1;
+      const std::int64_t row_words = row_bits / 64;
+      std::memset(bits_.data(), 0, static_cast<std::size_t>(row_words * sny * snz) * 8);
+      traceRaysInBox(origin, ray_count, sub, clip);
+      // Prefer occupied over free (as OctoMap does): a voxel holding an endpoint is not freed.
+      for (std::size_t r = 0; r < ray_count; ++r) {
+        if (!(rays_[r].flags & kRayHit)) continue;
+        const auto ev = indexAt(Eigen::Vector3d(rays_[r].end[0], rays_[r].end[1], rays_[r].end[2]));
+        if (!ev) continue;
+        if (ev->i < sub.lo[0] || ev->i > sub.hi[0] || ev->j < sub.lo[1] || ev->j > sub.hi[1] || ev->k < sub.lo[2] || ev->k > sub.hi[2]) continue;
+        const std::int64_t lin = (ev->i - sub.lo[0]) + row_bits * ((ev->j - sub.lo[1]) + sny * (ev->k - sub.lo[2]));
+        bits_[static_cast<std::size_t>(lin >> 6)] &= ~(1ull << (lin & 63));
+      }
+      // Emit the distinct free voxels.
+      for (std::int64_t z = 0; z < snz; ++z) {
+        for (std::int64_t y = 0; y < sny; ++y) {
+          const std::uint64_t* row = bits_.data() + (z * sny + y) * row_words;
+          const std::uint32_t ky = static_cast<std::uint32_t>(sub.lo[1] + y + off), kz = static_cast<std::uint32_t>(sub.lo[2] + z + off);
+          const std::uint64_t myz = (detail::spread3(ky) << 1) | (detail::spread3(kz) << 2);
+          for (std::int64_t w = 0; w < row_words; ++w) {
+            std::uint64_t word = row[w];
+            while (word != 0) {
+              const int b = __builtin_ctzll(word);
+              word &= word - 1;
+              const std::uint32_t kx = static_cast<std::uint32_t>(sub.lo[0] + w * 64 + b + off);
+              if (mission_gate_ && !insideMission(static_cast<std::int32_t>(kx), static_cast<std::int32_t>(ky), static_cast<std::int32_t>(kz))) {
+                ++counters_.dropped_updates_outside_mission;
+                continue;
+              }
+              batch_[batch_n++] = detail::spread3(kx) | myz;
+              if (batch_n == batch_.size()) flushBatch(batch_n, stats);
+            }
+          }
+        }
+      }
+    }
+  }
+  flushBatch(batch_n, stats);
+
+  applyEndpoints(ray_count, stats);
+}
+
+void SemanticMap::applyEndpoints(std::size_t ray_count, ScanStats& stats) {
+  const std::int32_t off = kKeyOffset;
+  // Occupied endpoints: distinct voxels, infrastructure if any of its points is.
+  std::size_t m = 0;
+  for (std::size_t r = 0; r < ray_count; ++r) {
+    if (!(rays_[r].flags & kRayHit)) continue;
+    const auto ev = indexAt(Eigen::Vector3d(rays_[r].end[0], rays_[r].end[1], rays_[r].end[2]));
+    if (!ev) continue;
+    const std::int32_t kx = ev->i + off, ky = ev->j + off, kz = ev->k + off;
+    if (mission_gate_ && !insideMission(kx, ky, kz)) {
+      ++counters_.dropped_updates_outside_mission;
+      continue;
+    }
+    endpoints_[m++] = detail::mortonOfKey(static_cast<std::uint32_t>(kx), static_cast<std::uint32_t>(ky), static_cast<std::uint32_t>(kz)) |
+                      detail::kOccupiedFlag | ((rays_[r].flags & kRayInfra) ? detail::kInfraFlag : 0);
+  }
+  // endpoints_ and rays_ have the same capacity; sort_tmp_ may be smaller, so sort in place in
+  // pieces no larger than it and merge-free dedup needs a full sort: use std::sort when it is.
+  if (m <= sort_tmp_.size()) {
+    detail::radixSortCodes(endpoints_.data(), sort_tmp_.data(), radix_count_.data(), m);
+  } else {
+    std::sort(endpoints_.begin(), endpoints_.begin() + static_cast<std::ptrdiff_t>(m),
+              [](std::uint64_t a, std::uint64_t b) { return (a & detail::kMortonMask) < (b & detail::kMortonMask); });
+  }
+  std::size_t u = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    if (u > 0 && ((endpoints_[u - 1] ^ endpoints_[i]) & detail::kMortonMask) == 0) {
+      endpoints_[u - 1] |= endpoints_[i];
+    } else {
+      endpoints_[u++] = endpoints_[i];
+    }
+  }
+  if (u > 0) {
+    maybeReduce();
+    const bool root_new = tree_.rootNode() == nullptr;
+    batch_dropped_ = 0;
+    SemanticNode* root = tree_.ensureRoot();
+    if (root == nullptr) {
+      counters_.dropped_updates_memory += u;
+      return;
+    }
+    applySorted(root, 0, root_new, endpoints_.data(), endpoints_.data() + u);
+    if (root_new && batch_dropped_ == u) tree_.deleteRoot();
+    stats.occupied_updates += u - batch_dropped_;
+    noteTreeBytes();
+  }
+}
+
+void SemanticMap::integrateSparse(const Eigen::Vector3d& origin, std::size_t ray_count, ScanStats& stats) {
+  ++stats.passes;
+  // Endpoint codes, sorted, to keep endpoints out of the free set.
+  std::size_t m = 0;
+  for (std::size_t r = 0; r < ray_count; ++r) {
+    if (!(rays_[r].flags & kRayHit)) continue;
+    const auto ev = indexAt(Eigen::Vector3d(rays_[r].end[0], rays_[r].end[1], rays_[r].end[2]));
+    if (ev) endpoints_[m++] = detail::mortonOfKey(static_cast<std::uint32_t>(ev->i + kKeyOffset), static_cast<std::uint32_t>(ev->j + kKeyOffset),
+                                                  static_cast<std::uint32_t>(ev->k + kKeyOffset));
+  }
+  std::sort(endpoints_.begin(), endpoints_.begin() + static_cast<std::ptrdiff_t>(m));
+  const auto* ep_end = endpoints_.data() + m;
+  std::size_t n = 0;
+  auto compact = [&] {
+    detail::radixSortCodes(batch_.data(), sort_tmp_.data(), radix_count_.data(), n);
+    std::size_t u = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (u > 0 && batch_[u - 1] == batch_[i]) continue;
+      if (std::binary_search(static_cast<const std::uint64_t*>(endpoints_.data()), ep_end, batch_[i])) continue;
+      batch_[u++] = batch_[i];
+    }
+    n = u;
+  };
+  const auto ovo = indexAt(origin);
+  const std::int32_t ov[3] = {ovo->i, ovo->j, ovo->k};
+  const float of[3] = {static_cast<float>(origin.x()), static_cast<float>(origin.y()), static_cast<float>(origin.z())};
+  for (std::size_t ri = 0; ri < ray_count; ++ri) {
+    const Ray& ray = rays_[ri];
+    std::int32_t ev[3];
+    if (!axisIndex(ray.end[0], inv_res_, ev[0]) || !axisIndex(ray.end[1], inv_res_, ev[1]) || !axisIndex(ray.end[2], inv_res_, ev[2])) continue;
+    float df[3] = {ray.end[0] - of[0], ray.end[1] - of[1], ray.end[2] - of[2]};
+    const float lf = static_cast<float>(std::sqrt(static_cast<double>(df[0] * df[0] + df[1] * df[1] + df[2] * df[2])));
+    if (!(lf > 0.0f)) continue;
+    double tmax[3], tdelta[3];
+    std::int32_t rem[3], step[3], cur[3] = {ov[0], ov[1], ov[2]};
+    std::int64_t steps = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double dir = static_cast<double>(df[a] / lf);
+      const std::int32_t diff = ev[a] - ov[a];
+      rem[a] = diff >= 0 ? diff : -diff;
+      step[a] = diff > 0 ? 1 : -1;
+      steps += rem[a];
+      if (rem[a] == 0) {
+        tmax[a] = tdelta[a] = kInf;
+      } else if (dir == 0.0) {
+        tmax[a] = 0.0;
+        tdelta[a] = kInf;
+      } else {
+        tmax[a] = ((ov[a] + 0.5) * res_m_ + static_cast<double>(static_cast<float>((diff > 0 ? 0.5 : -0.5) * res_m_)) - origin[a]) / dir;
+        tdelta[a] = res_m_ / std::fabs(dir);
+      }
+    }
+    for (; steps > 0; --steps) {
+      const std::uint32_t kx = static_cast<std::uint32_t>(cur[0] + kKeyOffset), ky = static_cast<std::uint32_t>(cur[1] + kKeyOffset),
+                          kz = static_cast<std::uint32_t>(cur[2] + kKeyOffset);
+      if (mission_gate_ && !insideMission(static_cast<std::int32_t>(kx), static_cast<std::int32_t>(ky), static_cast<std::int32_t>(kz))) {
+        ++counters_.dropped_updates_outside_mission;
+      } else {
+        batch_[n++] = detail::mortonOfKey(kx, ky, kz);
+        if (n == batch_.size()) {
+          compact();
+          if (n > batch_.size() / 2) {  // mostly distinct: apply now (the scan is split)
+            ++stats.splits;
+            flushBatch(n, stats);
+          }
+        }
+      }
+      const int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
+      cur[a] += step[a];
+      tmax[a] = (--rem[a] == 0) ? kInf : tmax[a] + tdelta[a];
+      if (steps <= kTailSteps && steps > 1 && std::min(tmax[0], std::min(tmax[1], tmax[2])) > static_cast<double>(lf)) break;
+    }
+  }
+  compact();
+  flushBatch(n, stats);
+  applyEndpoints(ray_count, stats);
+}
+
+void SemanticMap::traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip) {
+  const std::int64_t nx = sub.hi[0] - sub.lo[0] + 1;
+  const std::int64_t row_bits = (nx + 63) / 64 * 64;
+  const std::int64_t sny = sub.hi[1] - sub.lo[1] + 1;
+  const std::int64_t stride[3] = {1, row_bits, row_bits * sny};
+  const auto ovo = indexAt(origin);
+  const std::int32_t ov[3] = {ovo->i, ovo->j, ovo->k};
+  const double o[3] = {origin.x(), origin.y(), origin.z()};
+  const float of[3] = {static_cast<float>(origin.x()), static_cast<float>(origin.y()), static_cast<float>(origin.z())};
+  const double r = res_m_;
+  std::uint64_t* const bits = bits_.data();
+
+  for (std::size_t ri = 0; ri < ray_count; ++ri) {
+    const Ray& ray = rays_[ri];
+    const double e[3] = {ray.end[0], ray.end[1], ray.end[2]};
+    std::int32_t ev[3];
+    bool ok = axisIndex(e[0], inv_res_, ev[0]) && axisIndex(e[1], inv_res_, ev[1]) && axisIndex(e[2], inv_res_, ev[2]);
+    if (!ok) continue;
+    if (clip) {
+      bool overlaps = true;
+      for (int a = 0; a < 3; ++a) overlaps = overlaps && std::max(ov[a], ev[a]) >= sub.lo[a] && std::min(ov[a], ev[a]) <= sub.hi[a];
+      if (!overlaps) continue;
+    }
+    // Direction normalised in float from float end points, and voxel borders as centre ± r/2,
+    // as OctoMap's computeRayKeys does: both then take the same steps in near-ties.
+    float df[3] = {ray.end[0] - of[0], ray.end[1] - of[1], ray.end[2] - of[2]};
+    const float lf = static_cast<float>(std::sqrt(static_cast<double>(df[0] * df[0] + df[1] * df[1] + df[2] * df[2])));
+    if (!(lf > 0.0f)) continue;
+    double dir[3];
+    for (int a = 0; a < 3; ++a) dir[a] = static_cast<double>(df[a] / lf);
+    const double length = lf;
+    // Amanatides–Woo over integer voxel indices. The number of steps is fixed by the end voxel,
+    // and an axis whose steps are used up is never taken again: the walk ends in the end voxel
+    // after |Δi|+|Δj|+|Δk| steps whatever the rounding, so it cannot run away.
+    double tmax[3], tdelta[3];
+    std::int32_t rem[3], step[3];
+    std::int64_t n = 0;
+    for (int a = 0; a < 3; ++a) {
+      const std::int32_t diff = ev[a] - ov[a];
+      rem[a] = diff >= 0 ? diff : -diff;
+      step[a] = diff > 0 ? 1 : -1;
+      n += rem[a];
+      if (rem[a] == 0 || dir[a] == 0.0) {
+        tmax[a] = kInf;
+        tdelta[a] = kInf;
+      } else {
+        const double border = (ov[a] + 0.5) * r + static_cast<double>(static_cast<float>((diff > 0 ? 0.5 : -0.5) * r));
+        tmax[a] = (border - o[a]) / dir[a];
+        tdelta[a] = r / std::fabs(dir[a]);
+      }
+    }
+    // Exact geometry never gives a zero direction with a non-zero step count; guard anyway.
+    for (int a = 0; a < 3; ++a) {
+      if (rem[a] > 0 && tmax[a] == kInf) tmax[a] = 0.0;
+    }
+    if (!clip) {
+      std::int64_t lin = (ov[0] - sub.lo[0]) + stride[1] * (ov[1] - sub.lo[1]) + stride[2] * (ov[2] - sub.lo[2]);
+      const std::int64_t s0 = step[0] * stride[0], s1 = step[1] * stride[1], s2 = step[2] * stride[2];
+      double t0 = tmax[0], t1 = tmax[1], t2 = tmax[2];
+      const double d0 = tdelta[0], d1 = tdelta[1], d2 = tdelta[2];
+      std::int32_t r0 = rem[0], r1 = rem[1], r2 = rem[2];
+      for (; n > 0; --n) {
+        bits[lin >> 6] |= 1ull << (lin & 63);
+        if (t0 < t1) {
+          if (t0 < t2) {
+            lin += s0;
+            t0 = (--r0 == 0) ? kInf : t0 + d0;
+          } else {
+            lin += s2;
+            t2 = (--r2 == 0) ? kInf : t2 + d2;
+          }
+        } else if (t1 < t2) {
+          lin += s1;
+          t1 = (--r1 == 0) ? kInf : t1 + d1;
+        } else {
+          lin += s2;
+          t2 = (--r2 == 0) ? kInf : t2 + d2;
+        }
+        // OctoMap also stops, without freeing it, in a voxel the ray leaves only after its
+        // (float) length: the end point sits within rounding of a border (a return on a face
+        // that lies on a voxel boundary). That can only happen in the last few voxels.
+        if (n <= kTailSteps && n > 1 && std::min(t0, std::min(t1, t2)) > length) break;
+      }
+    } else {
+      std::int32_t cur[3] = {ov[0], ov[1], ov[2]};
+      bool entered = false;
+      for (; n > 0; --n) {
+        const bool inside = cur[0] >= sub.lo[0] && cur[0] <= sub.hi[0] && cur[1] >= sub.lo[1] && cur[1] <= sub.hi[1] &&
+                            cur[2] >= sub.lo[2] && cur[2] <= sub.hi[2];
+        if (inside) {
+          entered = true;
+          const std::int64_t lin = (cur[0] - sub.lo[0]) + stride[1] * (cur[1] - sub.lo[1]) + stride[2] * (cur[2] - sub.lo[2]);
+          bits[lin >> 6] |= 1ull << (lin & 63);
+        } else if (entered) {
+          break;  // a segment meets a box in one interval
+        }
+        int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
+        cur[a] += step[a];
+        tmax[a] = (--rem[a] == 0) ? kInf : tmax[a] + tdelta[a];
+        if (n <= kTailSteps && n > 1 && std::min(tmax[0], std::min(tmax[1], tmax[2])) > length) break;
+      }
+    }
+  }
+}
+
+void SemanticMap::flushBatch(std::size_t& n, ScanStats& stats) {
+  if (n == 0) return;
+  detail::radixSortCodes(batch_.data(), sort_tmp_.data(), radix_count_.data(), n);
+  // Applied in slices so that the memory check runs often enough near the cap; each slice is a
+  // sorted run of its own.
+  for (std::size_t at = 0; at < n; at += kSliceUpdates) {
+    const std::size_t len = std::min(kSliceUpdates, n - at);
+    maybeReduce();
+    const bool root_new = tree_.rootNode() == nullptr;
+    batch_dropped_ = 0;
+    SemanticNode* root = tree_.ensureRoot();
+    if (root == nullptr) {
+      counters_.dropped_updates_memory += len;
+      continue;
+    }
+    applySorted(root, 0, root_new, batch_.data() + at, batch_.data() + at + len);
+    if (root_new && batch_dropped_ == len) tree_.deleteRoot();
+    stats.free_updates += len - batch_dropped_;
+  }
+  n = 0;
+  noteTreeBytes();
+}
+
+bool SemanticMap::insideMission(std::int32_t x, std::int32_t y, std::int32_t z) const {
+  return x >= mission_box_.lo[0] && x <= mission_box_.hi[0] && y >= mission_box_.lo[1] && y <= mission_box_.hi[1] && z >= mission_box_.lo[2] &&
+         z <= mission_box_.hi[2];
+}
+
+void SemanticMap::noteTreeBytes() { peak_tree_bytes_ = std::max(peak_tree_bytes_, tree_.footprintBytes()); }
+
+// ------------------------------------------------------------------------------------------------
+// The batch walk: one depth-first descent per sorted batch. Each leaf gets exactly the arithmetic of
+// OctoMap's updateNode (early exit at the clamp, add, clamp); each touched inner node is pruned or
+// takes the maximum of its children once, after all its updates, instead of once per update.
+
+bool SemanticMap::rangeIsNoOp(const SemanticNode* node, const std::uint64_t* b, const std::uint64_t* e) const {
+  const float v = node->getLogOdds();
+  const std::uint8_t s = node->semantic();
+  for (const std::uint64_t* p = b; p != e; ++p) {
+    if (*p & detail::kOccupiedFlag) {
+      if (!(v >= clamp_max_log_)) return false;
+      if ((*p & detail::kInfraFlag) && !(s & SemanticNode::kInfraBit)) return false;
+    } else {
+      if (!(v <= clamp_min_log_) || s != 0) return false;
+    }
+  }
+  return true;
+}
+
+void SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t code, std::uint64_t voxels) {
+  const Label before = just_created ? Label::kUnknown : classify(node);
+  float v = just_created ? 0.0f : node->getLogOdds();
+  std::uint8_t s = just_created ? 0 : node->semantic();
+  if (code & detail::kOccupiedFlag) {
+    if (!(v >= clamp_max_log_)) {
+      v += hit_log_;
+      if (v > clamp_max_log_) v = clamp_max_log_;
+    }
+    if (code & detail::kInfraFlag) s |= SemanticNode::kInfraBit;
+  } else {
+    if (!(v <= clamp_min_log_)) {
+      v += miss_log_;
+      if (v < clamp_min_log_) v = clamp_min_log_;
+    }
+    // Confidently free: forget the role so that free space prunes into large blocks.
+    if (v <= clamp_min_log_) s = 0;
+  }
+  node->setLogOdds(v);
+  node->setSemantic(s);
+  node->setFlags(0);
+  const Label after = classify(node);
+  if (before != after) {
+    addCounts(before, voxels, -1);
+    addCounts(after, voxels, +1);
+  }
+}
+
+void SemanticMap::finalizeInner(SemanticNode* node) {
+  // One pass over the children: prune when all eight are equal leaves, else take the maximum
+  // log-odds (OctoMap's inner-node rule) and the union of the infrastructure bits (a hint that
+  // lets queries skip subtrees without infrastructure).
+  const SemanticNode* first = node->child(0);
+  bool collapsible = first != nullptr && !first->hasAnyChild();
+  float v = -std::numeric_limits<float>::infinity();
+  std::uint8_t s = 0;
+  for (unsigned i = 0; i < 8; ++i) {
+    const SemanticNode* c = node->child(i);
+    if (c == nullptr) {
+      collapsible = false;
+      continue;
+    }
+    if (collapsible && i > 0 && (c->hasAnyChild() || !(*c == *first))) collapsible = false;
+    v = std::max(v, c->getLogOdds());
+    s |= c->semantic() & SemanticNode::kInfraBit;
+  }
+  if (collapsible && tree_.pruneIfCollapsible(node)) return;
+  if (v != -std::numeric_limits<float>::infinity()) node->setLogOdds(v);
+  node->setSemantic(s);
+  node->setFlags(0);
+}
+
+void SemanticMap::applySorted(SemanticNode* node, unsigned depth, bool just_created, const std::uint64_t* b, const std::uint64_t* e) {
+  if (depth == kTreeDepth) {
+    for (const std::uint64_t* p = b; p != e; ++p) {
+      applyLeaf(node, just_created, *p, 1);
+      just_created = false;
+    }
+    return;
+  }
+  const bool leaf = just_created || !node->hasAnyChild();
+  if (leaf && static_cast<std::uint64_t>(e - b) == blockVoxels(depth)) {
+    // Every voxel of this block gets the same update (codes are distinct): the eight children
+    // would come out equal and be pruned again, so update the block as one leaf.
+    const std::uint64_t flags = *b & ~detail::kMortonMask;
+    const std::uint64_t* p = b + 1;
+    while (p != e && (*p & ~detail::kMortonMask) == flags) ++p;
+    if (p == e) {
+      applyLeaf(node, just_created, *b, blockVoxels(depth));
+      return;
+    }
+  }
+  if (!just_created && !node->hasAnyChild()) {
+    // A pruned (or coarsened) leaf covering a block: most batches leave it as it is.
+    if (rangeIsNoOp(node, b, e)) return;
+    if (!tree_.expandLeaf(node)) {
+      counters_.dropped_updates_memory += static_cast<std::uint64_t>(e - b);
+      batch_dropped_ += static_cast<std::size_t>(e - b);
+      return;
+    }
+  }
+  if (depth + 1 == kTreeDepth) {
+    // Children are voxels: one code each (codes are distinct), no further partitioning.
+    for (const std::uint64_t* p = b; p != e; ++p) {
+      const unsigned c = static_cast<unsigned>(*p & 7u);
+      if (p + 2 < e) __builtin_prefetch(node->child(static_cast<unsigned>(p[2] & 7u)));
+      SemanticNode* child = node->child(c);
+      bool created = false;
+      if (child == nullptr) {
+        child = tree_.newChild(node, c);
+        if (child == nullptr) {
+          ++counters_.dropped_updates_memory;
+          ++batch_dropped_;
+          continue;
+        }
+        created = true;
+      }
+      applyLeaf(child, created, *p, 1);
+    }
+    if (node->hasAnyChild()) finalizeInner(node);
+    return;
+  }
+  const bool bisect = e - b > 32;
+  for (const std::uint64_t* p = b; p != e;) {
+    const unsigned c = detail::childAt(*p, depth);
+    const std::uint64_t* q = p + 1;
+    if (bisect) {
+      // The range is sorted and shares the prefix above this depth, so the child index rises
+      // monotonically along it.
+      q = std::partition_point(q, e, [&](std::uint64_t code) { return detail::childAt(code, depth) == c; });
+    } else {
+      while (q != e && detail::childAt(*q, depth) == c) ++q;
+    }
+    if (q != e) __builtin_prefetch(node->child(detail::childAt(*q, depth)));
+    SemanticNode* child = node->child(c);
+    bool created = false;
+    if (child == nullptr) {
+      child = tree_.newChild(node, c);
+      if (child == nullptr) {
+        counters_.dropped_updates_memory += static_cast<std::uint64_t>(q - p);
+        batch_dropped_ += static_cast<std::size_t>(q - p);
+        p = q;
+        continue;
+      }
+      created = true;
+    }
+    const std::size_t dropped_before = batch_dropped_;
+    applySorted(child, depth + 1, created, p, q);
+    // A new node whose every update was refused would read as a known block: remove it. (A new
+    // node may also end childless because it was pruned; then its updates were applied.)
+    if (created && batch_dropped_ - dropped_before == static_cast<std::size_t>(q - p)) tree_.deleteChildSubtree(node, c);
+    p = q;
+  }
+  if (node->hasAnyChild()) finalizeInner(node);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Labels and counts
+
+void SemanticMap::addCounts(Label l, std::uint64_t voxels, std::int64_t sign) {
+  std::uint64_t* c = nullptr;
+  switch (l) {
+    case Label::kFree: c = &counts_.free; break;
+    case Label::kObstacle: c = &counts_.obstacle; break;
+    case Label::kInfraUninspected: c = &counts_.infra_uninspected; break;
+    case Label::kInfraInspected: c = &counts_.infra_inspected; break;
+    default: return;
+  }
+  if (sign > 0) {
+    *c += voxels;
+  } else {
+    *c -= std::min(*c, voxels);
+  }
+}
+
+void SemanticMap::subtreeCounts(const SemanticNode* node, unsigned depth, LabelCounts& c) const {
+  if (!node->hasAnyChild()) {
+    const std::uint64_t v = blockVoxels(depth);
+    switch (classify(node)) {
+      case Label::kFree: c.free += v; break;
+      case Label::kObstacle: c.obstacle += v; break;
+      case Label::kInfraUninspected: c.infra_uninspected += v; break;
+      case Label::kInfraInspected: c.infra_inspected += v; break;
+      default: break;
+    }
+    return;
+  }
+  for (unsigned i = 0; i < 8; ++i) {
+    if (const SemanticNode* ch = node->child(i)) subtreeCounts(ch, depth + 1, c);
+  }
+}
+
+LabelCounts SemanticMap::recountLabels() const {
+  LabelCounts c;
+  if (tree_.rootNode() != nullptr) subtreeCounts(tree_.rootNode(), 0, c);
+  return c;
+}
+
+MemoryStats SemanticMap::memory() const {
+  MemoryStats m;
+  m.share_bytes = share_bytes_;
+  m.scratch_bytes = scratch_bytes_;
+  m.tree_cap_bytes = tree_cap_bytes_;
+  m.tree_bytes = tree_.footprintBytes();
+  m.live_bytes = tree_.liveBytes();
+  m.peak_tree_bytes = std::max(peak_tree_bytes_, m.tree_bytes);
+  m.nodes = tree_.nodeCount();
+  m.child_arrays = tree_.childArrayCount();
+  m.saturated = saturated_;
+  return m;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Inspection bookkeeping
+
+MarkResult SemanticMap::markFacesInspected(VoxelIndex v, std::uint8_t face_mask) {
+  face_mask &= SemanticNode::kFaceMask;
+  if (!indexInMap(v)) return MarkResult::kBadIndex;
+  const octomap::OcTreeKey key = keyOf(v);
+  SemanticNode* node = tree_.rootNode();
+  if (node == nullptr) return MarkResult::kNotInfrastructure;
+  unsigned depth = 0;
+  for (; depth < kTreeDepth; ++depth) {
+    if (!node->hasAnyChild()) break;
+    SemanticNode* c = node->child(octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
+    if (c == nullptr) return MarkResult::kNotInfrastructure;
+    node = c;
+  }
+  if (classify(node) != Label::kInfraUninspected && classify(node) != Label::kInfraInspected) return MarkResult::kNotInfrastructure;
+  if (face_mask == 0 || (node->semantic() & face_mask) == face_mask) return MarkResult::kNoChange;
+  // A voxel inside a pruned block: split the block down to the voxel first.
+  if (!tree_.canAllocate(8 * (kTreeDepth - depth), kTreeDepth - depth)) return MarkResult::kOutOfMemory;
+  for (; depth < kTreeDepth; ++depth) {
+    if (!tree_.expandLeaf(node)) return MarkResult::kOutOfMemory;  // not reached: checked above
+    node = node->child(octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
+  }
+  const Label before = classify(node);
+  node->setSemantic(static_cast<std::uint8_t>(node->semantic() | face_mask));
+  const Label after = classify(node);
+  if (before != after) {
+    addCounts(before, 1, -1);
+    addCounts(after, 1, +1);
+  }
+  noteTreeBytes();
+  return MarkResult::kMarked;
+}
+
+}  // namespace gatsbi::map

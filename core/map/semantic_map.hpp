@@ -1,0 +1,312 @@
+#pragma once
+// The semantic occupancy map: OctoMap occupancy with the paper's labels (F, O, BN, BI) and six
+// face-inspected bits per infrastructure voxel, fed by deskewed scans, bounded in memory, queried by
+// the planner. Platform-free; never throws (allocation failures are caught and counted).
+// Design, budget and failure modes: core/map/README.md.
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <ostream>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/map/segmentation.hpp"
+#include "core/map/semantic_octree.hpp"
+#include "core/map/voxel.hpp"
+
+namespace gatsbi::map {
+
+struct MapConfig {
+  static constexpr double kMinResolutionM = 0.1;
+  static constexpr double kMaxResolutionM = 2.0;
+  static constexpr double kMaxRangeLimitM = 1000.0;
+
+  double resolution_m = 1.0;
+  double max_range_m = 100.0;   // returns beyond carve free space up to here, are not inserted
+  double min_range_m = 0.1;     // closer returns (the sensor origin itself included) are rejected
+  // OctoMap's sensor model and clamping (defaults are OctoMap's).
+  double prob_hit = 0.7;
+  double prob_miss = 0.4;
+  double clamp_min = 0.1192;
+  double clamp_max = 0.971;
+  double occupancy_threshold = 0.5;
+
+  double memory_mib = 64.0;     // the map's share of the arena: tree + scratch, never exceeded
+  // Scratch inside the share (taken at construction): the free-space bitset and the update batch.
+  double ray_bitset_mib = 4.0;
+  std::size_t batch_updates = 1u << 18;
+  std::size_t max_points_per_pass = 1u << 17;
+
+  // Mission volume: under memory pressure what lies outside is dropped and no longer inserted.
+  std::optional<AabbEnu> mission_volume_enu_m;
+  // Coarsening and dropping never touch space within this distance of the vehicle.
+  double keep_radius_m = 30.0;
+  // Fractions of the tree's part of the share: above high, reduce down to low.
+  double high_water = 0.90;
+  double low_water = 0.60;
+
+  SegmentationConfig segmentation;
+};
+
+struct ScanInput {
+  Eigen::Vector3d origin_enu_m = Eigen::Vector3d::Zero();
+  std::span<const Eigen::Vector3f> points_enu_m;  // deskewed, world frame
+  std::span<const PointClass> classes;           // empty, or one per point
+};
+
+enum class ScanStatus : std::uint8_t {
+  kOk = 0,
+  kEmpty,            // zero points (nothing to do)
+  kRejectedPose,     // origin non-finite or outside the map
+  kPartial,          // integrated, but some updates were dropped (memory) or the scan was split
+  kOutOfMemory,      // the arena refused an allocation; the map stopped this scan where it was
+};
+
+struct ScanStats {
+  ScanStatus status = ScanStatus::kOk;
+  std::size_t points = 0;
+  std::size_t points_used = 0;           // rays traced
+  std::size_t rejected_nonfinite = 0;
+  std::size_t rejected_near_origin = 0;
+  std::size_t beyond_max_range = 0;      // traced free to max range, not inserted
+  std::size_t clipped_at_boundary = 0;   // traced free to the map's edge, not inserted
+  std::size_t ground_points = 0;
+  std::size_t infrastructure_points = 0;
+  std::size_t free_updates = 0;          // distinct voxels updated as free
+  std::size_t occupied_updates = 0;      // distinct voxels updated as occupied
+  std::size_t dropped_updates = 0;       // refused for memory or outside the mission volume
+  std::size_t passes = 0;                // bitset passes (1 unless the scan's box was too big)
+  std::size_t splits = 0;                // extra point batches (more points than max_points_per_pass)
+};
+
+// Totals since construction (always on; for logs and telemetry).
+struct MapCounters {
+  std::uint64_t scans = 0;
+  std::uint64_t scans_rejected_pose = 0;
+  std::uint64_t scans_empty = 0;
+  std::uint64_t points = 0;
+  std::uint64_t rejected_nonfinite = 0;
+  std::uint64_t rejected_near_origin = 0;
+  std::uint64_t beyond_max_range = 0;
+  std::uint64_t clipped_at_boundary = 0;
+  std::uint64_t class_size_mismatch = 0;  // scans whose classes span did not match the points
+  std::uint64_t free_updates = 0;
+  std::uint64_t occupied_updates = 0;
+  std::uint64_t dropped_updates_memory = 0;
+  std::uint64_t dropped_updates_outside_mission = 0;
+  std::uint64_t scan_splits = 0;
+  std::uint64_t reductions = 0;           // memory-pressure episodes
+  std::uint64_t pruned_nodes = 0;
+  std::uint64_t dropped_outside_mission_voxels = 0;
+  std::uint64_t coarsened_blocks = 0;
+  std::uint64_t dropped_far_voxels = 0;   // known voxels turned unknown to stay in budget
+  std::uint64_t alloc_failures = 0;       // std::bad_alloc caught (scratch at construction only)
+  std::uint64_t pool_refusals = 0;        // tree pool requests refused (cap reached or heap refused a chunk)
+};
+
+struct MemoryStats {
+  std::size_t share_bytes = 0;      // memory_mib
+  std::size_t scratch_bytes = 0;    // taken at construction
+  std::size_t tree_cap_bytes = 0;   // share - scratch
+  std::size_t tree_bytes = 0;       // the tree's pool: 64 KiB chunks taken from the heap
+  std::size_t live_bytes = 0;       // nodes × 16 + child arrays × 64 in use inside the pool
+  std::size_t peak_tree_bytes = 0;
+  std::size_t nodes = 0;
+  std::size_t child_arrays = 0;
+  bool saturated = false;           // at the cap with nothing left to shed: no new nodes
+  std::size_t totalBytes() const { return scratch_bytes + tree_bytes; }
+  std::size_t peakBytes() const { return scratch_bytes + peak_tree_bytes; }
+};
+
+// Voxel counts per label at the finest resolution (a coarse leaf counts every voxel it covers).
+struct LabelCounts {
+  std::uint64_t free = 0, obstacle = 0, infra_uninspected = 0, infra_inspected = 0;
+  std::uint64_t of(Label l) const;
+  friend bool operator==(const LabelCounts&, const LabelCounts&) = default;
+};
+
+enum class FaceExposure : std::uint8_t {
+  kNeighbourKnownFree = 0,   // the planner's view: a face you can look at from mapped free space
+  kNeighbourNotOccupied = 1, // CONTRACT.md's inspection rule: unknown neighbours count as exposed
+};
+
+struct InfraQuery {
+  bool uninspected_only = true;   // BN only (else BN and BI)
+  bool require_exposed = true;    // skip voxels with no exposed face
+  bool include_coarse = false;    // voxels of coarsened far blocks are summaries, skipped by default
+  FaceExposure exposure = FaceExposure::kNeighbourKnownFree;
+  std::optional<AabbEnu> region_enu_m;
+  std::size_t max_voxels = 1u << 20;
+};
+
+struct InfraVoxel {
+  VoxelIndex index;
+  std::uint8_t exposed_faces = 0;    // bit per Face
+  std::uint8_t inspected_faces = 0;
+};
+
+struct RegionBox {
+  Eigen::Vector3d min_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max_m = Eigen::Vector3d::Zero();
+  bool unknown = false;  // true: unmapped space; false: occupied
+};
+
+enum class RegionStatus : std::uint8_t { kComplete = 0, kTruncated, kBadRegion };
+
+enum class MarkResult : std::uint8_t { kMarked = 0, kNoChange, kNotInfrastructure, kOutOfMemory, kBadIndex };
+
+struct PlyOptions {
+  bool include_free = false;
+  bool binary = false;           // binary_little_endian instead of ASCII
+  std::optional<AabbEnu> region_enu_m;
+};
+
+class SemanticMap {
+ public:
+  static constexpr double kNoObstacle = std::numeric_limits<double>::infinity();
+  static constexpr std::size_t kMaxQueryVoxels = 1u << 21;  // bound on any single query's voxel walk
+
+  // Out-of-range settings are clamped to their allowed range and listed in configProblems().
+  explicit SemanticMap(const MapConfig& config);
+  ~SemanticMap();
+  SemanticMap(const SemanticMap&) = delete;
+  SemanticMap& operator=(const SemanticMap&) = delete;
+
+  const MapConfig& config() const { return config_; }
+  const std::string& configProblems() const { return config_problems_; }
+  double resolutionM() const { return res_m_; }
+  std::optional<VoxelIndex> indexAt(const Eigen::Vector3d& p_enu_m) const { return map::indexAt(p_enu_m, res_m_); }
+  Eigen::Vector3d centerOf(VoxelIndex v) const { return map::centerOf(v, res_m_); }
+
+  // --- input ---
+  ScanStats integrateScan(const ScanInput& scan);
+  // Where the vehicle is (coarsening spares its surroundings); each scan origin also sets it.
+  void setVehiclePosition(const Eigen::Vector3d& p_enu_m);
+
+  // --- queries ---
+  Label label(VoxelIndex v) const;
+  Label labelAt(const Eigen::Vector3d& p_enu_m) const;
+  // Log-odds of the leaf holding v (nullopt when unknown).
+  std::optional<float> logOdds(VoxelIndex v) const;
+  // Every voxel meeting the ball (p, clearance_m) is known and not occupied. Unknown is not free.
+  bool isKnownFree(const Eigen::Vector3d& p_enu_m, double clearance_m) const;
+  // Every voxel the segment a→b passes through (both ends included) is known free; `ignore` (e.g.
+  // the target face's own voxel) is skipped.
+  bool lineOfSight(const Eigen::Vector3d& a_enu_m, const Eigen::Vector3d& b_enu_m,
+                   std::optional<VoxelIndex> ignore = std::nullopt) const;
+  // Euclidean distance from p to the nearest point of an occupied voxel, searching max_radius_m
+  // (capped at 50 m); kNoObstacle when there is none within it. 0 inside an occupied voxel.
+  double distanceToNearestOccupied(const Eigen::Vector3d& p_enu_m, double max_radius_m) const;
+  // Infrastructure voxels (BN by default) with their exposed and inspected faces. Returns how many
+  // were appended to out (bounded by query.max_voxels).
+  std::size_t infrastructureVoxels(const InfraQuery& query, std::vector<InfraVoxel>& out) const;
+  // Occupied and unknown space inside box as axis-aligned boxes (clipped to box, coarse where the
+  // tree is coarse), for collision checking. Appends at most max_boxes.
+  RegionStatus extractRegion(const AabbEnu& box_enu_m, std::size_t max_boxes, std::vector<RegionBox>& out) const;
+  const LabelCounts& counts() const { return counts_; }
+  // Recounts by walking the tree (tests check it against counts()).
+  LabelCounts recountLabels() const;
+
+  // --- inspection bookkeeping ---
+  // Sets face bits on an infrastructure voxel; BN becomes BI once any face is inspected.
+  MarkResult markFacesInspected(VoxelIndex v, std::uint8_t face_mask);
+
+  // --- memory ---
+  MemoryStats memory() const;
+  // Sheds memory now, as near the cap (tests and the executive's idle time may call it).
+  void reduceMemory(std::size_t target_tree_bytes);
+
+  // --- exports (to a caller's stream; false on a stream error) ---
+  bool writeBinaryTree(std::ostream& out) const;   // OctoMap .bt (opens in octovis)
+  bool writePly(std::ostream& out, const PlyOptions& options = {}) const;
+
+  const MapCounters& counters() const { return counters_; }
+  const SemanticOcTree& tree() const { return tree_; }
+
+ private:
+  struct Ray {
+    float end[3];
+    std::uint32_t flags;
+  };
+  struct Box {
+    std::int32_t lo[3];
+    std::int32_t hi[3];  // inclusive
+  };
+  static constexpr std::uint32_t kRayHit = 1, kRayInfra = 2;
+
+  void applyConfig(const MapConfig& config);
+  void allocateScratch();
+  ScanStats integrateImpl(const ScanInput& scan);
+  void integratePass(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& bbox, ScanStats& stats);
+  void integrateSparse(const Eigen::Vector3d& origin, std::size_t ray_count, ScanStats& stats);
+  void applyEndpoints(std::size_t ray_count, ScanStats& stats);
+  void traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip);
+  void flushBatch(std::size_t& n, ScanStats& stats);
+  void applySorted(SemanticNode* node, unsigned depth, bool just_created, const std::uint64_t* b, const std::uint64_t* e);
+  void applyLeaf(SemanticNode* node, bool just_created, std::uint64_t code, std::uint64_t voxels);
+  bool rangeIsNoOp(const SemanticNode* node, const std::uint64_t* b, const std::uint64_t* e) const;
+  void finalizeInner(SemanticNode* node);
+  void noteTreeBytes();
+  void maybeReduce();
+  bool insideMission(std::int32_t x, std::int32_t y, std::int32_t z) const;
+
+  Label classify(const SemanticNode* node) const {
+    if (node == nullptr) return Label::kUnknown;
+    if (!(node->getLogOdds() >= occ_log_)) return Label::kFree;
+    if (!node->isInfrastructure()) return Label::kObstacle;
+    return (node->semantic() & SemanticNode::kFaceMask) ? Label::kInfraInspected : Label::kInfraUninspected;
+  }
+  const SemanticNode* findLeaf(const octomap::OcTreeKey& key, unsigned* depth) const;
+  void addCounts(Label l, std::uint64_t voxels, std::int64_t sign);
+  void subtreeCounts(const SemanticNode* node, unsigned depth, LabelCounts& c) const;
+
+  // memory reduction (core/map/map_memory.cpp). The walkers return true when the node they were
+  // given has lost all its children and must be deleted by its parent.
+  std::size_t pruneAll(SemanticNode* node);
+  bool dropOutsideMission(SemanticNode* node, unsigned depth, const std::int64_t lo[3]);
+  bool coarsenFar(SemanticNode* node, unsigned depth, const std::int64_t lo[3], unsigned block_depth);
+  bool dropFar(SemanticNode* node, unsigned depth, const std::int64_t lo[3], double radius_vox, unsigned min_depth);
+  double distanceToBlockVox(const std::int64_t lo[3], std::int64_t size) const;
+  void removeChild(SemanticNode* parent, unsigned c, unsigned child_depth, std::uint64_t& dropped_known);
+
+  MapConfig config_;
+  std::string config_problems_;
+  double res_m_ = 1.0;
+  double inv_res_ = 1.0;
+  float hit_log_ = 0, miss_log_ = 0, clamp_min_log_ = 0, clamp_max_log_ = 0, occ_log_ = 0;
+  Segmenter segmenter_;
+  SemanticOcTree tree_;
+
+  // Scratch, allocated once at construction and charged to the share.
+  std::vector<std::uint64_t> bits_;
+  std::vector<std::uint64_t> batch_;
+  std::vector<std::uint64_t> sort_tmp_;
+  std::vector<std::uint32_t> radix_count_;
+  std::vector<Ray> rays_;
+  std::vector<std::uint64_t> endpoints_;
+
+  std::size_t share_bytes_ = 0;
+  std::size_t scratch_bytes_ = 0;
+  std::size_t tree_cap_bytes_ = 0;
+  std::size_t peak_tree_bytes_ = 0;
+  bool saturated_ = false;
+  std::size_t reduce_bytes_ = 0;            // tree bytes after the last reduction
+  std::uint64_t refusals_at_reduce_ = 0;
+  Eigen::Vector3d reduce_vehicle_enu_m_ = Eigen::Vector3d::Zero();
+  bool mission_gate_ = false;   // true once pressure has made the mission volume a hard limit
+  Box mission_box_{};
+  bool has_mission_ = false;
+  Eigen::Vector3d vehicle_enu_m_ = Eigen::Vector3d::Zero();
+
+  // Per-batch state of the tree walk.
+  std::size_t batch_dropped_ = 0;
+
+  LabelCounts counts_;
+  MapCounters counters_;
+};
+
+}  // namespace gatsbi::map
