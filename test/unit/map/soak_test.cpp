@@ -41,9 +41,9 @@ TEST(MapSoak, StaysInsideItsShareAndKeepsAnsweringNearTheVehicle) {
   ASSERT_LE(m0.scratch_bytes + m0.tree_cap_bytes, m0.share_bytes);
 
   std::mt19937 rng(2024);
-  const double length_m = 800;
+  const double length_m = 360;  // ~14x the share by the end: enough for the cap to bite, short enough for CI
   const auto scene = city(rng, length_m);
-  const int scans = 160;
+  const int scans = 72;
   Eigen::Vector3d vehicle;
   for (int s = 0; s < scans; ++s) {
     vehicle = Eigen::Vector3d(length_m * s / scans, 2.0 * std::sin(0.1 * s), 6.0 + std::cos(0.07 * s));
