@@ -5,3 +5,7 @@ target_link_libraries(gatsbi-bench PRIVATE gatsbi_exec gatsbi_linux)
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_gtsp)
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_map)
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_vlp16)
+# rrt suite: our planner against OMPL 1.5's RRTstar. OMPL (Debian libompl-dev, a shared library)
+# is linked into gatsbi-bench only; nothing in core/ or firmware/ sees it.
+find_package(ompl REQUIRED)
+target_link_libraries(gatsbi-bench PRIVATE gatsbi_motion ${OMPL_LIBRARIES})

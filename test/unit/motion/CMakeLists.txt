@@ -1,0 +1,5 @@
+gatsbi_test(motion_collision_test SOURCES collision_checker_test.cpp LIBS gatsbi_motion fcl gatsbi_octomap gatsbi_alloc_counter)
+gatsbi_test(motion_rrt_test SOURCES rrt_star_test.cpp LIBS gatsbi_motion gatsbi_alloc_counter)
+gatsbi_test(motion_shortcut_trajectory_test SOURCES shortcut_trajectory_test.cpp LIBS gatsbi_motion gatsbi_alloc_counter)
+gatsbi_test(motion_lazy_edges_test SOURCES lazy_edges_test.cpp LIBS gatsbi_motion gatsbi_gtsp gatsbi_alloc_counter)
+gatsbi_test(motion_node_grid_test SOURCES node_grid_test.cpp LIBS gatsbi_motion gatsbi_alloc_counter)

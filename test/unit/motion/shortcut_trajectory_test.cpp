@@ -1,0 +1,143 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "core/exec/alloc_hooks.hpp"
+#include "core/exec/budget.hpp"
+#include "core/motion/collision_checker.hpp"
+#include "core/motion/rrt_star.hpp"
+#include "core/motion/shortcut.hpp"
+#include "core/motion/trajectory.hpp"
+#include "test/unit/motion/scenes.hpp"
+
+namespace gatsbi::motion {
+namespace {
+
+// An L-shaped free corridor inside solid rock: the shortest path hugs the inner corner.
+VoxelGrid lScene() {
+  VoxelGrid g = VoxelGrid::covering(0.5, {{-2, -2, -2}, {22, 22, 6}}, Occupancy::kOccupied);
+  g.fillBox({{0.01, 0.01, 0.01}, {19.99, 3.99, 3.99}}, Occupancy::kFree);
+  g.fillBox({{16.01, 0.01, 0.01}, {19.99, 19.99, 3.99}}, Occupancy::kFree);
+  return g;
+}
+
+TEST(Shortcut, ShortensAndStaysFree) {
+  const VoxelGrid g = lScene();
+  CheckerConfig cc;
+  cc.vehicle = {0.3, 0.2};
+  CollisionChecker checker(cc);
+  ASSERT_EQ(checker.prepare(g, {{0, 0, 0}, {20, 20, 4}}), CheckerStatus::kOk);
+  const Vec3 s{1.5, 2, 2}, goal{18, 18.5, 2};
+  RrtConfig rc;
+  rc.range_m = 2.0;
+  rc.seed = 5;
+  RrtStar rrt(rc, checker);
+  exec::Budget b = exec::Budget::work(3000);
+  const PlanResult r = rrt.plan(s, goal, b);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  Waypoints path(512);
+  path.assign(rrt.path());
+  ShortcutConfig sc;
+  PathShortener shortener(sc, checker);
+  exec::Budget sb = exec::Budget::work(100000);
+  const std::uint64_t allocs = exec::allocationCount();
+  const ShortcutResult res = shortener.shorten(path, sb);
+  EXPECT_EQ(exec::allocationCount(), allocs);
+  EXPECT_LE(res.after_m, res.before_m + 1e-9);
+  EXPECT_TRUE(path[0] == s);
+  EXPECT_TRUE(path[path.size() - 1] == goal);
+  for (std::int32_t i = 0; i + 1 < path.size(); ++i) {
+    EXPECT_TRUE(checker.segmentFree(path[i], path[i + 1]));
+    const double len = distance(path[i], path[i + 1]);
+    const int n = std::max(1, static_cast<int>(len / 0.02));
+    for (int k = 0; k <= n; ++k) {
+      const Vec3 p = lerp(path[i], path[i + 1], static_cast<double>(k) / n);
+      ASSERT_GE(test::groundTruthClearanceM(g, p, 1.0), cc.vehicle.collisionRadiusM());
+    }
+  }
+  // The taut path wraps the inner corner (16, 4) at 0.5 m; through the point of that arc on the
+  // diagonal it is ~29.89 m (a hair shorter than the arc itself).
+  const Vec3 corner{16.0 + 0.5 / std::sqrt(2.0), 4.0 - 0.5 / std::sqrt(2.0), 2.0};
+  const double optimum = distance(s, corner) + distance(corner, goal);
+  EXPECT_LE(res.after_m, 1.01 * optimum) << res.after_m << " vs " << optimum;
+  EXPECT_GE(res.after_m, optimum - 0.01);
+  EXPECT_LE(path.size(), 16);
+  EXPECT_GT(res.checks, 0u);
+  // A tiny work budget stops it early, still with a valid path.
+  Waypoints again(512);
+  again.assign(rrt.path());
+  ShortcutConfig tiny = sc;
+  tiny.max_work = 5;
+  PathShortener limited(tiny, checker);
+  exec::Budget lb = exec::Budget::work(100000);
+  limited.shorten(again, lb);
+  EXPECT_LE(lb.workUsed(), 6u);
+  for (std::int32_t i = 0; i + 1 < again.size(); ++i) EXPECT_TRUE(checker.segmentFree(again[i], again[i + 1]));
+}
+
+TEST(Trajectory, StraightLineIsTrapezoidal) {
+  Trajectory traj(16);
+  const std::vector<Vec3> pts{{0, 0, 1}, {10, 0, 1}};
+  KinematicLimits lim;
+  lim.max_speed_m_s = 2.0;
+  lim.max_accel_m_s2 = 1.0;
+  ASSERT_EQ(traj.build(pts, lim), TrajectoryStatus::kOk);
+  EXPECT_NEAR(traj.durationS(), 7.0, 1e-9);  // 2 s up, 3 s at 2 m/s, 2 s down
+  const TrajectorySample mid = traj.sample(3.5);
+  EXPECT_NEAR(mid.p_m.x, 5.0, 1e-9);
+  EXPECT_NEAR(mid.v_m_s.x, 2.0, 1e-9);
+  const TrajectorySample start = traj.sample(0.0);
+  EXPECT_NEAR(norm(start.v_m_s), 0.0, 1e-12);
+  const TrajectorySample end = traj.sample(7.5);
+  EXPECT_TRUE(end.finished);
+  EXPECT_TRUE(end.p_m == pts.back());
+  // Short segment: triangular profile, peak sqrt(a L).
+  const std::vector<Vec3> shortp{{0, 0, 0}, {1, 0, 0}};
+  ASSERT_EQ(traj.build(shortp, lim), TrajectoryStatus::kOk);
+  EXPECT_NEAR(traj.durationS(), 2.0, 1e-9);
+  EXPECT_NEAR(norm(traj.sample(1.0).v_m_s), 1.0, 1e-9);
+}
+
+TEST(Trajectory, RespectsLimitsAndFollowsThePolyline) {
+  const std::vector<Vec3> pts{{0, 0, 1}, {4, 0, 1}, {4, 3, 2}, {1, 5, 2}, {1.2, 5.1, 2}, {6, 8, 3}};
+  KinematicLimits lim;
+  lim.max_speed_m_s = 3.0;
+  lim.max_accel_m_s2 = 1.5;
+  lim.corner_tolerance_m = 0.1;
+  Trajectory traj(16);
+  ASSERT_EQ(traj.build(pts, lim), TrajectoryStatus::kOk);
+  const double dt = 1e-3;
+  TrajectorySample prev = traj.sample(0.0);
+  EXPECT_TRUE(prev.p_m == pts[0]);
+  for (double t = dt; t < traj.durationS() + 0.5; t += dt) {
+    const TrajectorySample s = traj.sample(t);
+    const double speed = norm(s.v_m_s);
+    EXPECT_LE(speed, lim.max_speed_m_s + 1e-9);
+    // Speed changes by at most a dt (plus rounding).
+    EXPECT_LE(std::abs(speed - norm(prev.v_m_s)), lim.max_accel_m_s2 * dt + 1e-6) << t;
+    EXPECT_LE(distance(s.p_m, prev.p_m), lim.max_speed_m_s * dt + 1e-9);
+    // On the polyline.
+    double best = 1e9;
+    for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+      const Vec3 ab = pts[i + 1] - pts[i];
+      const double u = std::clamp(dot(s.p_m - pts[i], ab) / squaredNorm(ab), 0.0, 1.0);
+      best = std::min(best, distance(s.p_m, pts[i] + ab * u));
+    }
+    EXPECT_LE(best, 1e-9);
+    prev = s;
+  }
+  EXPECT_TRUE(prev.finished);
+  EXPECT_TRUE(prev.p_m == pts.back());
+  EXPECT_EQ(traj.waypointSpeedMS(0), 0.0);
+  EXPECT_GT(traj.waypointSpeedMS(4), 0.0);  // a gentle corner is taken without stopping
+  EXPECT_EQ(traj.build({}, lim), TrajectoryStatus::kEmptyPath);
+  KinematicLimits bad = lim;
+  bad.max_accel_m_s2 = 0.0;
+  EXPECT_EQ(traj.build(pts, bad), TrajectoryStatus::kInvalidLimits);
+  Trajectory small(3);
+  EXPECT_EQ(small.build(pts, lim), TrajectoryStatus::kTooManyPoints);
+}
+
+}  // namespace
+}  // namespace gatsbi::motion
