@@ -9,3 +9,4 @@ target_link_libraries(gatsbi-bench PRIVATE gatsbi_vlp16)
 # is linked into gatsbi-bench only; nothing in core/ or firmware/ sees it.
 find_package(ompl REQUIRED)
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_motion ${OMPL_LIBRARIES})
+target_include_directories(gatsbi-bench SYSTEM PRIVATE ${OMPL_INCLUDE_DIR})
