@@ -42,6 +42,16 @@ class Budget {
   std::uint64_t workLeft() const { return work_used_ >= work_limit_ ? 0 : work_limit_ - work_used_; }
   TimeUs deadlineUs() const { return deadline_us_; }
   bool hasDeadline() const { return clock_ != nullptr && deadline_us_ != kNoDeadline; }
+  // The clock the deadline is on (nullptr for a work-only budget), so a caller can cut a slice.
+  const Clock* clock() const { return clock_; }
+  // A budget for part of this one: at most `units` of the work left and `duration_us` of the
+  // time left. Charge the parent with slice.workUsed() afterwards.
+  Budget slice(std::uint64_t units, TimeUs duration_us) const {
+    const std::uint64_t w = units < workLeft() ? units : workLeft();
+    if (!hasDeadline()) return Budget(nullptr, kNoDeadline, w);
+    const TimeUs end_us = clock_->nowUs() + duration_us;
+    return Budget(clock_, end_us < deadline_us_ ? end_us : deadline_us_, w);
+  }
   // Time left before the deadline (kNoDeadline when there is none); never negative.
   TimeUs timeLeftUs() const {
     if (!hasDeadline()) return kNoDeadline;

@@ -269,6 +269,17 @@ TEST(Budget, WorkAndTimeLimits) {
   both.charge(2);
   EXPECT_TRUE(both.exhausted());
   EXPECT_FALSE(Budget::unlimited().exhausted());
+  // A slice never outlasts its parent, in work or in time.
+  Budget parent = Budget::both(clock, 1000, 100);
+  parent.charge(40);
+  Budget s1 = parent.slice(500, 5000);
+  EXPECT_EQ(s1.workLimit(), 60u);
+  EXPECT_EQ(s1.deadlineUs(), parent.deadlineUs());
+  Budget s2 = parent.slice(10, 200);
+  EXPECT_EQ(s2.workLimit(), 10u);
+  EXPECT_EQ(s2.deadlineUs(), clock.nowUs() + 200);
+  EXPECT_EQ(s2.clock(), &clock);
+  EXPECT_EQ(Budget::work(5).slice(3, 100).clock(), nullptr);
   EXPECT_FALSE(Budget::unlimited().hasDeadline());
 }
 
