@@ -1,0 +1,89 @@
+#include <gtest/gtest.h>
+
+#include "tools/sitl/world/scenes.hpp"
+#include "tools/sitl/world/voxels.hpp"
+
+namespace gatsbi::sitl {
+namespace {
+
+class BuiltInScenes : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BuiltInScenes, BuildsWithPaperLikeSizes) {
+  Result<Scene> s = buildScene(GetParam());
+  ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ(s->source, "procedural");
+  EXPECT_TRUE(s->world.built());
+  EXPECT_GT(s->world.countTagged(SurfaceTag::kInfrastructure), 20u);
+  EXPECT_GE(s->world.countTagged(SurfaceTag::kObstacle), 2u);  // the ground at least
+  // The ground plane lies under everything, at z = 0, and reaches past the structure.
+  const RayHit down = s->world.raycast(s->home_enu_m + Vec3(0, 0, 0.5), -Vec3::UnitZ(), 50);
+  ASSERT_TRUE(down.hit);
+  EXPECT_EQ(down.tag, SurfaceTag::kObstacle);
+  const Aabb& infra = s->world.infrastructureAabb();
+  const double longest = infra.size_m().maxCoeff();
+  EXPECT_GT(longest, 10.0);
+  EXPECT_LT(longest, 80.0);
+  Result<VoxelGrid> g = VoxelGrid::build(s->world, {});
+  ASSERT_TRUE(g) << g.error();
+  const auto faces = g->exposedFaces();
+  const auto insp = computeInspectable(*g, faces);
+  const VoxelCounts c = countInspectable(*g, faces, insp);
+  std::printf("[ scene  ] %-18s %6zu triangles  %4zu infra voxels  %4zu surface  %5zu faces  %4zu inspectable voxels  "
+              "extent %.0f×%.0f×%.0f m\n",
+              GetParam().c_str(), s->world.triangles().size(), c.infrastructure_voxels, c.surface_voxels, c.exposed_faces,
+              c.inspectable_voxels, infra.size_m().x(), infra.size_m().y(), infra.size_m().z());
+  EXPECT_GE(c.infrastructure_voxels, 200u);  // "hundreds of 1 m voxels"
+  EXPECT_LE(c.infrastructure_voxels, 6000u);
+  EXPECT_GT(c.inspectable_voxels, c.surface_voxels / 2);
+  // The take-off spot is free.
+  EXPECT_TRUE(g->positionFree(s->home_enu_m + Vec3(0, 0, 2.0), 0.5));
+}
+
+TEST_P(BuiltInScenes, SameSeedSameSceneOtherSeedOtherScene) {
+  SceneOptions a, b;
+  a.seed = b.seed = 42;
+  auto s1 = buildScene(GetParam(), a);
+  auto s2 = buildScene(GetParam(), b);
+  ASSERT_TRUE(s1 && s2);
+  EXPECT_EQ(s1->world.infrastructureStl(), s2->world.infrastructureStl());
+  ASSERT_EQ(s1->world.triangles().size(), s2->world.triangles().size());
+  SceneOptions c;
+  c.seed = 43;
+  auto s3 = buildScene(GetParam(), c);
+  ASSERT_TRUE(s3);
+  bool differs = s3->world.triangles().size() != s1->world.triangles().size();
+  for (std::size_t i = 0; !differs && i < s1->world.triangles().size(); ++i)
+    differs = s1->world.triangles()[i].a_enu_m != s3->world.triangles()[i].a_enu_m;
+  EXPECT_TRUE(differs);
+}
+
+std::vector<std::string> sceneNames() {
+  std::vector<std::string> out;
+  for (const SceneInfo& s : builtInScenes()) out.emplace_back(s.name);
+  return out;
+}
+INSTANTIATE_TEST_SUITE_P(All, BuiltInScenes, ::testing::ValuesIn(sceneNames()));
+
+TEST(Scenes, SevenNamesDefaultFirst) {
+  ASSERT_EQ(builtInScenes().size(), 7u);
+  EXPECT_EQ(builtInScenes()[0].name, kDefaultSceneName);
+  for (const char* n : {"arch_bridge", "covered_bridge", "box_girder_bridge", "truss_bridge", "steel_bridge_hills", "silo",
+                        "chemical_plant"})
+    EXPECT_TRUE(isBuiltInScene(n)) << n;
+}
+
+TEST(Scenes, ObstaclesAreTagged) {
+  // The chemical plant's rack supports and the trees are obstacles, the pipes infrastructure.
+  auto s = buildScene("chemical_plant");
+  ASSERT_TRUE(s);
+  // A rack post stands at x = −19, y = ±1.6.
+  const RayHit post = s->world.raycast(Vec3(-19, -6, 2.5), Vec3::UnitY(), 10);
+  ASSERT_TRUE(post.hit);
+  EXPECT_EQ(post.tag, SurfaceTag::kObstacle);
+  const RayHit pipe = s->world.raycast(Vec3(0, 0, 12), -Vec3::UnitZ(), 10);
+  ASSERT_TRUE(pipe.hit);
+  EXPECT_EQ(pipe.tag, SurfaceTag::kInfrastructure);
+}
+
+}  // namespace
+}  // namespace gatsbi::sitl
