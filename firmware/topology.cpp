@@ -52,6 +52,15 @@ MissionConfig missionConfigFrom(const config::Params& p) {
 }
 }  // namespace
 
+map::MapConfig mapConfigFrom(const config::Params& p) {
+  map::MapConfig c;
+  c.resolution_m = p.map.resolution_m;
+  c.max_range_m = p.map.max_range_m;
+  c.memory_mib = static_cast<double>(p.exec.map_share_mib);
+  c.segmentation.ground_height_m = p.map.ground_height_m;
+  return c;
+}
+
 void LogFlushTask::run(exec::Budget&) {
   if (writer_.flush() != exec::IoStatus::kOk) exec::errors().record(exec::ErrorCode::kLogStorage, GATSBI_HERE);
 }
@@ -108,12 +117,17 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
       setpoint_task_(io.clock, link_),
       mission_(missionConfigFrom(params), link_, &writer_, io.echo_events),
       mission_task_(io.clock, mission_),
+      poses_(lidarMountInBody()),
+      map_sink_(io.clock, scan_sink_, poses_, io.point_labels, vlp16::ReceiverConfig{}.scan.capacity_points),
       lidar_(vlp16::ReceiverConfig{}, io.lidar_data != nullptr ? *io.lidar_data : null_datagram_, io.lidar_position,
-             scan_sink_),
-      lidar_task_(lidar_),
-      lidar_telemetry_(lidar_, scan_sink_) {
+             map_sink_, &poses_),
+      lidar_task_(lidar_, poses_, link_),
+      lidar_telemetry_(lidar_, scan_sink_),
+      map_(mapConfigFrom(params)),
+      map_task_(map_sink_, map_) {
   telemetry_.addSource(link_task_);
   telemetry_.addSource(lidar_telemetry_);
+  telemetry_.addSource(map_task_);
 }
 
 std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> table) {
@@ -130,6 +144,7 @@ std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> 
       {"setpoint_stream", &setpoint_task_, false},
       {"mission", &mission_task_, false},
       {"lidar_rx", &lidar_task_, false},
+      {"map_integrate", &map_task_, false},
   };
   std::string names;
   for (const auto& k : known) names += (names.empty() ? "" : ", ") + std::string(k.name);

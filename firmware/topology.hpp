@@ -20,7 +20,9 @@
 #include "core/log/writer.hpp"
 #include "drivers/mavlink/link.hpp"
 #include "drivers/vlp16/receiver.hpp"
+#include "core/map/semantic_map.hpp"
 #include "firmware/flight_tasks.hpp"
+#include "firmware/map_integrate.hpp"
 #include "firmware/waypoint_mission.hpp"
 
 namespace gatsbi::firmware {
@@ -39,7 +41,12 @@ struct PlatformIo {
   const mavlink::SigningKey* signing_key = nullptr;  // required when mavlink.signing is on
   std::uint64_t unix_time_at_clock_zero_us = 0;      // for signing timestamps
   bool echo_events = false;                          // link and mission events also on stdout
+  // Per-point classes beside the lidar packets (SITL's label side channel); none in flight.
+  PointLabels* point_labels = nullptr;
 };
+
+// The map's settings from the parameters (exec.map_share_mib, map.*).
+map::MapConfig mapConfigFrom(const config::Params& p);
 
 // Writes the flight log buffer to storage at the table's rate.
 class LogFlushTask final : public exec::Task {
@@ -87,6 +94,8 @@ class Topology {
   const MavlinkLinkTask& linkTask() const { return link_task_; }
   const WaypointMission& mission() const { return mission_; }
   const LidarTelemetry& lidarTelemetry() const { return lidar_telemetry_; }
+  const map::SemanticMap& semanticMap() const { return map_; }
+  const MapIntegrateTask& mapTask() const { return map_task_; }
 
   // Writes the final counters and flushes the log.
   exec::IoStatus shutdown();
@@ -108,9 +117,13 @@ class Topology {
   WaypointMission mission_;
   MissionTask mission_task_;
   ScanCounterSink scan_sink_;
+  PoseHistory poses_;
+  MapScanSink map_sink_;
   vlp16::Vlp16Receiver lidar_;
-  vlp16::LidarRxTask lidar_task_;
+  LidarRxShell lidar_task_;
   LidarTelemetry lidar_telemetry_;
+  map::SemanticMap map_;
+  MapIntegrateTask map_task_;
 };
 
 }  // namespace gatsbi::firmware

@@ -1,0 +1,166 @@
+#pragma once
+// Map integration: revolutions from the VLP-16 receiver, deskewed with the vehicle's pose history
+// (from the autopilot link's odometry), placed in the world frame (ENU = the link's local frame)
+// and integrated into the core/map SemanticMap by the fixed-rate `map_integrate` task.
+//
+//   lidar_rx (100 Hz)      LidarRxShell: samples link.vehicle() into PoseHistory, then one
+//                          receiver poll; the assembler deskews each revolution with PoseHistory
+//                          and hands it to MapScanSink, which transforms it to the world frame and
+//                          keeps the latest complete one (a newer one replaces an unintegrated one,
+//                          counted as `replaced`).
+//   map_integrate (10 Hz)  MapIntegrateTask: integrates the pending scan (at most one per run).
+//
+// Point classes: flight has none (PlatformIo::point_labels null): points are segmented by
+// core/map's options (map.ground_height_m; everything else obstacle). SITL hands a PointLabels
+// that looks the emulator's labels up by firing time (tools/sitl/runner/labels.hpp).
+//
+// Attitude: the link keeps position and yaw only (drivers/mavlink VehicleState), so the sensor pose
+// is position + yaw; roll and pitch are taken as zero (a multirotor at ≤ 1 m/s² tilts < 6°). Listed
+// as a known limitation in tools/sitl/runner/README.md.
+//
+// Sensor time vs our clock: the VLP-16 stamps µs past the hour (its own clock, PPS-synchronised in
+// flight). The offset to our clock is estimated as the smallest (clock at receipt − scan end time)
+// seen, reset when it jumps by more than a second (sensor restart, clock step).
+//
+// Memory: every buffer is sized at construction (scan capacity of the receiver); no allocation per
+// scan except inside SemanticMap's tree (bounded by its share).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/exec/clock.hpp"
+#include "core/exec/scheduler.hpp"
+#include "core/log/writer.hpp"
+#include "core/map/semantic_map.hpp"
+#include "drivers/mavlink/link.hpp"
+#include "drivers/vlp16/receiver.hpp"
+#include "drivers/vlp16/scan.hpp"
+#include "firmware/flight_tasks.hpp"
+
+namespace gatsbi::firmware {
+
+// Where the VLP-16 sits on the vehicle: upright (rotor axis = body up), 0.15 m above the body
+// origin, azimuth 0 (sensor +y) looking forward. Sensor frame: x right, y forward, z up; body FLU.
+// The SITL runner places the emulated sensor with the same transform.
+vlp16::RigidTransform lidarMountInBody();
+
+// Per-point source classes, from a side channel (SITL only). Fills out[i] for points[i].
+class PointLabels {
+ public:
+  virtual void classify(std::span<const vlp16::Point> points, std::span<map::PointClass> out) = 0;
+
+ protected:
+  ~PointLabels() = default;
+};
+
+// Recent vehicle poses (our clock) → sensor poses in the world frame at sensor times.
+class PoseHistory final : public vlp16::PoseSource {
+ public:
+  static constexpr std::size_t kCapacity = 256;      // 8.5 s of 30 Hz odometry
+  static constexpr double kMaxExtrapolationUs = 150'000;
+
+  explicit PoseHistory(const vlp16::RigidTransform& mount) : mount_(mount) {}
+  // Records the link's latest pose when it is new.
+  void sample(const mavlink::VehicleState& v);
+  // A scan ending at sensor time end_us was received at our clock now_us.
+  void observeScanEnd(double sensor_end_us, exec::TimeUs now_us);
+  bool sensorPoseAt(double sensor_time_us, vlp16::RigidTransform& sensor_to_world) const override;
+  bool haveOffset() const { return have_offset_; }
+  double offsetUs() const { return offset_us_; }
+  std::size_t size() const { return count_; }
+
+ private:
+  struct Sample {
+    exec::TimeUs t_us = 0;
+    Eigen::Vector3d pos = Eigen::Vector3d::Zero();
+    double yaw = 0;
+  };
+  const Sample& at(std::size_t i) const { return ring_[(head_ + kCapacity - count_ + i) % kCapacity]; }
+
+  vlp16::RigidTransform mount_;
+  std::array<Sample, kCapacity> ring_{};
+  std::size_t head_ = 0;  // next write
+  std::size_t count_ = 0;
+  exec::TimeUs last_time_us_ = -1;
+  bool have_offset_ = false;
+  double offset_us_ = 0;  // clock = sensor + offset
+};
+
+struct MapSinkCounters {
+  std::uint64_t scans = 0;             // every revolution seen
+  std::uint64_t incomplete = 0;        // first / flushed partial revolutions: not integrated
+  std::uint64_t not_deskewed = 0;      // no pose for some points (integrated as measured)
+  std::uint64_t no_pose = 0;           // no pose at the scan's end: not integrated
+  std::uint64_t accepted = 0;          // handed to map_integrate
+  std::uint64_t replaced = 0;          // a newer scan arrived before the pending one was integrated
+};
+
+// The lidar's scan sink: counts (ScanCounterSink), deskews (via the receiver), places in the world.
+class MapScanSink final : public vlp16::ScanSink {
+ public:
+  MapScanSink(const exec::Clock& clock, ScanCounterSink& counter, PoseHistory& poses, PointLabels* labels,
+              std::size_t capacity_points);
+  void onScan(const vlp16::Scan& scan) override;
+
+  bool pending() const { return pending_; }
+  map::ScanInput pendingInput() const;
+  void consume() { pending_ = false; }
+  const MapSinkCounters& counters() const { return counters_; }
+
+ private:
+  const exec::Clock& clock_;
+  ScanCounterSink& counter_;
+  PoseHistory& poses_;
+  PointLabels* labels_;
+  std::vector<Eigen::Vector3f> points_;
+  std::vector<map::PointClass> classes_;
+  std::size_t size_ = 0;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  bool pending_ = false;
+  MapSinkCounters counters_{};
+};
+
+// lidar_rx: pose sample, then one receiver poll.
+class LidarRxShell final : public exec::Task {
+ public:
+  LidarRxShell(vlp16::Vlp16Receiver& receiver, PoseHistory& poses, const mavlink::AutopilotLink& link)
+      : receiver_(receiver), poses_(poses), link_(link) {}
+  void run(exec::Budget& budget) override {
+    poses_.sample(link_.vehicle());
+    receiver_.poll(&budget);
+  }
+
+ private:
+  vlp16::Vlp16Receiver& receiver_;
+  PoseHistory& poses_;
+  const mavlink::AutopilotLink& link_;
+};
+
+struct MapTaskCounters {
+  std::uint64_t integrated = 0;
+  std::uint64_t partial = 0;
+  std::uint64_t rejected = 0;
+  std::uint64_t points = 0;
+};
+
+// map_integrate (fixed, 10 Hz): the pending scan into the map.
+class MapIntegrateTask final : public exec::Task, public TelemetrySource {
+ public:
+  MapIntegrateTask(MapScanSink& sink, map::SemanticMap& map) : sink_(sink), map_(map) {}
+  void run(exec::Budget&) override;
+  void writeTelemetry(exec::TimeUs now_us, log::FlightLogWriter& log) override;
+  std::size_t describe(std::span<char> out) const;
+  const MapTaskCounters& counters() const { return counters_; }
+
+ private:
+  MapScanSink& sink_;
+  map::SemanticMap& map_;
+  MapTaskCounters counters_{};
+};
+
+}  // namespace gatsbi::firmware

@@ -1,0 +1,8 @@
+# gatsbi-sitl end to end (tools/sitl/runner): a full waypoint lap of the default scene, two runs with
+# the same seed giving the same log_sha256, and malformed scene files refused with exit 2.
+foreach(case lap determinism refused)
+  add_test(NAME sitl_runner_${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sitl_runner_test.sh $<TARGET_FILE:gatsbi-sitl> ${case}
+                   ${CMAKE_CURRENT_BINARY_DIR}/work_${case})
+  set_tests_properties(sitl_runner_${case} PROPERTIES PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 120)
+endforeach()
