@@ -46,7 +46,7 @@ constexpr Suite kSuites[] = {
     {"map", gatsbi::bench::runMap, "map --json FILE"},
     {"rrt", gatsbi::bench::runRrt, "rrt --budget-ms B --json FILE"},
     {"lidar", gatsbi::bench::runLidar, "lidar --json FILE"},
-    {"vision", gatsbi::bench::runVision, "vision --images DIR --masks DIR --json FILE"},
+    {"vision", gatsbi::bench::runVision, "vision --images DIR[,DIR] --masks DIR[,DIR] [--list FILE[,FILE]] --json FILE"},
 };
 }  // namespace
 
