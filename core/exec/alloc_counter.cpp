@@ -9,18 +9,21 @@
 namespace gatsbi::exec {
 namespace {
 std::atomic<std::uint64_t> g_allocations{0};
+}  // namespace
 
+namespace detail {
 void* allocate(std::size_t n, std::size_t align) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (align <= alignof(std::max_align_t)) return std::malloc(n == 0 ? 1 : n);
   return std::aligned_alloc(align, (n + align - 1) / align * align);
 }
+void release(void* p) noexcept { std::free(p); }
 void* allocateOrThrow(std::size_t n, std::size_t align) {
   void* p = allocate(n, align);
   if (p == nullptr) throw std::bad_alloc();
   return p;
 }
-}  // namespace
+}  // namespace detail
 
 std::uint64_t allocationCount() { return g_allocations.load(std::memory_order_relaxed); }
 void installGlobalArena(Arena*) {}
@@ -28,17 +31,4 @@ ArenaStats globalArenaStats() { return {}; }
 
 }  // namespace gatsbi::exec
 
-void* operator new(std::size_t n) { return gatsbi::exec::allocateOrThrow(n, alignof(std::max_align_t)); }
-void* operator new[](std::size_t n) { return gatsbi::exec::allocateOrThrow(n, alignof(std::max_align_t)); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return gatsbi::exec::allocate(n, alignof(std::max_align_t)); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return gatsbi::exec::allocate(n, alignof(std::max_align_t)); }
-void* operator new(std::size_t n, std::align_val_t a) { return gatsbi::exec::allocateOrThrow(n, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t n, std::align_val_t a) { return gatsbi::exec::allocateOrThrow(n, static_cast<std::size_t>(a)); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#include "core/exec/global_new_operators.inc"

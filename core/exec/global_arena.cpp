@@ -19,7 +19,9 @@ struct SpinGuard {
   SpinGuard() { while (g_lock.test_and_set(std::memory_order_acquire)) {} }
   ~SpinGuard() { g_lock.clear(std::memory_order_release); }
 };
+}  // namespace
 
+namespace detail {
 void* allocate(std::size_t n, std::size_t align) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (Arena* a = g_arena.load(std::memory_order_acquire); a != nullptr) {
@@ -45,7 +47,7 @@ void* allocateOrThrow(std::size_t n, std::size_t align) {
   if (p == nullptr) throw std::bad_alloc();
   return p;
 }
-}  // namespace
+}  // namespace detail
 
 std::uint64_t allocationCount() { return g_allocations.load(std::memory_order_relaxed); }
 void installGlobalArena(Arena* arena) { g_arena.store(arena, std::memory_order_release); }
@@ -58,22 +60,4 @@ ArenaStats globalArenaStats() {
 
 }  // namespace gatsbi::exec
 
-
-void* operator new(std::size_t n) { return gatsbi::exec::allocateOrThrow(n, alignof(std::max_align_t)); }
-void* operator new[](std::size_t n) { return gatsbi::exec::allocateOrThrow(n, alignof(std::max_align_t)); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return gatsbi::exec::allocate(n, alignof(std::max_align_t)); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return gatsbi::exec::allocate(n, alignof(std::max_align_t)); }
-void* operator new(std::size_t n, std::align_val_t a) { return gatsbi::exec::allocateOrThrow(n, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t n, std::align_val_t a) { return gatsbi::exec::allocateOrThrow(n, static_cast<std::size_t>(a)); }
-void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { return gatsbi::exec::allocate(n, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { return gatsbi::exec::allocate(n, static_cast<std::size_t>(a)); }
-void operator delete(void* p) noexcept { gatsbi::exec::release(p); }
-void operator delete[](void* p) noexcept { gatsbi::exec::release(p); }
-void operator delete(void* p, std::size_t) noexcept { gatsbi::exec::release(p); }
-void operator delete[](void* p, std::size_t) noexcept { gatsbi::exec::release(p); }
-void operator delete(void* p, std::align_val_t) noexcept { gatsbi::exec::release(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { gatsbi::exec::release(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { gatsbi::exec::release(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { gatsbi::exec::release(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { gatsbi::exec::release(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { gatsbi::exec::release(p); }
+#include "core/exec/global_new_operators.inc"
