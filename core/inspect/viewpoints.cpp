@@ -1,0 +1,596 @@
+#include "core/inspect/viewpoints.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace gatsbi::inspect {
+namespace {
+
+constexpr PositionKey kEmptyKey = ~PositionKey{0};
+
+std::size_t pow2AtLeast(std::size_t n) {
+  std::size_t p = 16;
+  while (p < n) p <<= 1;
+  return p;
+}
+
+std::size_t hashKey(PositionKey key) { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 17); }
+
+// Max-heap order: larger key first, then the lower cell index (the first in enumeration order).
+struct HeapLess {
+  template <class E>
+  bool operator()(const E& a, const E& b) const {
+    return a.key < b.key || (a.key == b.key && a.cell > b.cell);
+  }
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// KeySet
+
+KeySet::KeySet(std::size_t capacity) : capacity_(capacity) {
+  slots_.assign(pow2AtLeast(2 * capacity + 1), kEmptyKey);
+  mask_ = slots_.size() - 1;
+}
+
+std::size_t KeySet::slotOf(PositionKey key) const {
+  std::size_t s = hashKey(key) & mask_;
+  while (slots_[s] != kEmptyKey && slots_[s] != key) s = (s + 1) & mask_;
+  return s;
+}
+
+bool KeySet::insert(PositionKey key) {
+  if (key == kEmptyKey) return false;
+  const std::size_t s = slotOf(key);
+  if (slots_[s] == key) return true;
+  if (size_ >= capacity_) {
+    ++rejected_;
+    return false;
+  }
+  slots_[s] = key;
+  ++size_;
+  return true;
+}
+
+bool KeySet::contains(PositionKey key) const { return key != kEmptyKey && slots_[slotOf(key)] == key; }
+
+void KeySet::clear() {
+  std::fill(slots_.begin(), slots_.end(), kEmptyKey);
+  size_ = 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// ViewpointGenerator: construction
+
+CandidateConfig normalizedConfig(const CandidateConfig& config) {
+  CandidateConfig c = config;
+  c.max_per_face = std::max<std::int32_t>(c.max_per_face, 1);
+  c.max_voxels = std::max<std::size_t>(c.max_voxels, 1);
+  if (c.max_faces == 0) c.max_faces = 3 * c.max_voxels;
+  if (c.max_candidates == 0) c.max_candidates = std::min<std::size_t>(c.max_faces * static_cast<std::size_t>(c.max_per_face), std::size_t{1} << 17);
+  c.max_positions = std::max<std::size_t>(c.max_positions, 1);
+  c.max_shots = std::max<std::size_t>(c.max_shots, 1);
+  if (c.max_shot_members == 0) c.max_shot_members = 2 * (c.max_candidates + c.max_cover_pairs);
+  c.max_cells_per_face = std::max<std::size_t>(c.max_cells_per_face, 1);
+  return c;
+}
+
+ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(normalizedConfig(config)) {
+  res_m_ = config_.resolution_m;
+  plan_view_ = config_.view.shrunk(config_.margin_distance_m, config_.margin_cone_rad, config_.margin_fov_rad);
+
+  // Cells of one face's cone/band box, from the geometry (capped by max_cells_per_face).
+  std::size_t cells = 1;
+  if (res_m_ > 0 && std::isfinite(res_m_) && plan_view_.valid()) {
+    const double lateral = plan_view_.max_m * std::sin(plan_view_.cone_rad);
+    const double depth = plan_view_.max_m - plan_view_.min_m * std::cos(plan_view_.cone_rad);
+    const double n_lat = std::floor(2.0 * lateral / res_m_) + 2.0, n_dep = std::floor(depth / res_m_) + 2.0;
+    cells = static_cast<std::size_t>(std::min(n_lat * n_lat * n_dep, static_cast<double>(config_.max_cells_per_face)));
+    const double c_vox = std::ceil(2.0 * config_.clearance_m / res_m_) + 1.0;
+    clearance_cost_ = static_cast<std::uint64_t>(std::min(c_vox * c_vox * c_vox, 1e9));
+  }
+  cells = std::max<std::size_t>(cells, 1);
+  max_kept_ = config_.max_candidates;
+
+  infra_.reserve(config_.max_voxels);
+  voxels_.resize(config_.max_voxels);
+  faces_.resize(config_.max_faces);
+  pairs_.resize(max_kept_ + config_.max_cover_pairs);
+  positions_.resize(config_.max_positions);
+  position_slots_.assign(pow2AtLeast(2 * config_.max_positions + 1), -1);
+  position_mask_ = position_slots_.size() - 1;
+  shots_.resize(config_.max_shots);
+  shot_members_.resize(config_.max_shot_members);
+  shot_voxels_.resize(config_.max_shot_members);
+  voxel_shots_.resize(config_.max_shot_members);
+  home_shot_.assign(max_kept_, -1);
+  cells_.resize(cells);
+  heap_.reserve(cells);
+  pos_pair_start_.assign(config_.max_positions + 1, 0);
+  pos_pairs_.assign(pairs_.size(), 0);
+  assigned_.assign(pairs_.size(), 0);
+  stamp_.assign(config_.max_voxels, -1);
+}
+
+BeginStatus ViewpointGenerator::begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist) {
+  phase_ = GeneratorPhase::kIdle;
+  voxel_n_ = face_n_ = pair_n_ = kept_n_ = position_n_ = shot_n_ = shot_member_n_ = shot_voxel_n_ = 0;
+  std::fill(position_slots_.begin(), position_slots_.end(), -1);
+  counters_ = CandidateCounters{};
+  cursor_ = 0;
+  work_ = 0;
+  map_ = nullptr;
+  if (!plan_view_.valid() || !config_.view.valid() || !(res_m_ > 0) || !std::isfinite(config_.clearance_m) || config_.clearance_m < 0) {
+    return BeginStatus::kBadConfig;
+  }
+  if (std::fabs(map.resolutionM() - res_m_) > 1e-9 * res_m_) return BeginStatus::kResolutionMismatch;
+  map_ = &map;
+  blacklist_ = blacklist;
+
+  map::InfraQuery q;
+  q.uninspected_only = true;
+  q.require_exposed = true;
+  q.exposure = map::FaceExposure::kNeighbourKnownFree;
+  q.max_voxels = config_.max_voxels;
+  if (config_.horizon_m > 0 && vehicle_enu_m.allFinite()) {
+    q.region_enu_m = map::AabbEnu{vehicle_enu_m - Eigen::Vector3d::Constant(config_.horizon_m),
+                                  vehicle_enu_m + Eigen::Vector3d::Constant(config_.horizon_m)};
+  }
+  infra_.clear();
+  const std::size_t got = map.infrastructureVoxels(q, infra_);
+  if (got >= config_.max_voxels) counters_.voxels_truncated = 1;
+  for (const map::InfraVoxel& iv : infra_) {
+    if (voxel_n_ >= voxels_.size()) break;
+    VoxelCandidates& v = voxels_[voxel_n_];
+    v = VoxelCandidates{};
+    v.index = iv.index;
+    v.exposed_faces = iv.exposed_faces;
+    v.face_begin = static_cast<std::int32_t>(face_n_);
+    for (int f = 0; f < 6; ++f) {
+      if (!(iv.exposed_faces & (1u << f))) continue;
+      if (face_n_ >= faces_.size()) {
+        ++counters_.faces_overflow;
+        continue;
+      }
+      FaceCandidates& fc = faces_[face_n_++];
+      fc = FaceCandidates{};
+      fc.ref = FaceRef{iv.index, static_cast<map::Face>(f)};
+      fc.voxel = static_cast<std::int32_t>(voxel_n_);
+    }
+    v.face_count = static_cast<std::int32_t>(face_n_) - v.face_begin;
+    ++voxel_n_;
+  }
+  counters_.voxels = voxel_n_;
+  counters_.faces = face_n_;
+  phase_ = GeneratorPhase::kCandidates;
+  return BeginStatus::kOk;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The run
+
+GeneratorPhase ViewpointGenerator::step(exec::Budget& budget) {
+  if (map_ == nullptr) return phase_;
+  bool first = true;  // every call makes progress on at least one unit
+  auto stop = [&]() {
+    budget.charge(work_);
+    work_ = 0;
+    if (first) {
+      first = false;
+      return false;
+    }
+    return budget.exhausted();
+  };
+  while (phase_ != GeneratorPhase::kDone && phase_ != GeneratorPhase::kIdle) {
+    if (phase_ == GeneratorPhase::kCandidates) {
+      if (cursor_ >= voxel_n_) {
+        phase_ = config_.coverage ? GeneratorPhase::kCoverage : GeneratorPhase::kDone;
+        cursor_ = 0;
+        continue;
+      }
+      if (stop()) break;
+      candidatesForVoxel(cursor_++);
+    } else if (phase_ == GeneratorPhase::kCoverage) {
+      if (cursor_ >= voxel_n_) {
+        phase_ = GeneratorPhase::kShots;
+        cursor_ = 0;
+        if (!prepareShots()) phase_ = GeneratorPhase::kDone;
+        continue;
+      }
+      if (stop()) break;
+      coverageForVoxel(cursor_++);
+    } else if (phase_ == GeneratorPhase::kShots) {
+      if (cursor_ >= position_n_) {
+        finishShots();
+        phase_ = GeneratorPhase::kDone;
+        continue;
+      }
+      if (stop()) break;
+      shotsForPosition(cursor_++);
+    }
+  }
+  budget.charge(work_);
+  work_ = 0;
+  return phase_;
+}
+
+std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_coverage) {
+  const int a = faceAxis(face.face), s = faceSign(face.face);
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const Eigen::Vector3d centre = faceCentre(face, res_m_);
+  const double near = plan_view_.min_m * std::cos(plan_view_.cone_rad), far = plan_view_.max_m;
+  const double lateral = plan_view_.max_m * std::sin(plan_view_.cone_rad);
+  // Voxel centres (i + 0.5) r inside [lo, hi] on one axis.
+  auto range = [&](double lo, double hi, std::int64_t& i0, std::int64_t& i1) {
+    i0 = static_cast<std::int64_t>(std::ceil(lo / res_m_ - 0.5));
+    i1 = static_cast<std::int64_t>(std::floor(hi / res_m_ - 0.5));
+  };
+  std::int64_t a0, a1, b0, b1, c0, c1;
+  if (s > 0) range(centre[a] + near, centre[a] + far, a0, a1);
+  else range(centre[a] - far, centre[a] - near, a0, a1);
+  range(centre[b] - lateral, centre[b] + lateral, b0, b1);
+  range(centre[c] - lateral, centre[c] + lateral, c0, c1);
+  std::size_t n = 0;
+  const std::int64_t count_a = a1 - a0 + 1;
+  for (std::int64_t t = 0; t < count_a; ++t) {
+    const std::int64_t ia = s > 0 ? a0 + t : a1 - t;  // nearest the face first
+    for (std::int64_t ib = b0; ib <= b1; ++ib) {
+      for (std::int64_t ic = c0; ic <= c1; ++ic) {
+        std::int64_t idx[3];
+        idx[a] = ia;
+        idx[b] = ib;
+        idx[c] = ic;
+        const map::VoxelIndex v{static_cast<std::int32_t>(idx[0]), static_cast<std::int32_t>(idx[1]), static_cast<std::int32_t>(idx[2])};
+        ++counters_.cells;
+        charge(1);
+        if (idx[0] < map::kMinIndex || idx[0] > map::kMaxIndex || idx[1] < map::kMinIndex || idx[1] > map::kMaxIndex ||
+            idx[2] < map::kMinIndex || idx[2] > map::kMaxIndex) {
+          continue;
+        }
+        const Eigen::Vector3d q = map::centerOf(v, res_m_);
+        const CameraPose pose = aimCamera(config_.camera, q, centre);
+        const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q, pose.axis_enu);
+        if (!chk.inspected()) continue;
+        ++counters_.cells_geometric;
+        const PositionKey key = positionKey(v);
+        if (for_coverage) {
+          const std::int32_t p = lookupPosition(key);
+          if (p < 0 || !positions_[static_cast<std::size_t>(p)].kept) continue;
+        } else if (blacklist_ != nullptr && blacklist_->contains(key)) {
+          ++counters_.blacklisted;
+          continue;
+        }
+        if (n >= cells_.size()) {
+          ++counters_.cells_overflow;
+          continue;
+        }
+        Cell& cell = cells_[n++];
+        cell.index = v;
+        cell.q_m = q;
+        cell.pose = pose;
+        cell.check = chk;
+        cell.mind2 = 0.0;
+        cell.state = 0;
+      }
+    }
+  }
+  return n;
+}
+
+void ViewpointGenerator::candidatesForVoxel(std::size_t vi) {
+  VoxelCandidates& v = voxels_[vi];
+  std::int32_t total = 0;
+  for (std::int32_t f = v.face_begin; f < v.face_begin + v.face_count; ++f) {
+    candidatesForFace(static_cast<std::size_t>(f));
+    total += faces_[static_cast<std::size_t>(f)].pair_count;
+  }
+  v.candidates = total;
+  v.processed = true;
+  if (total == 0) ++counters_.uninspectable_voxels;
+}
+
+void ViewpointGenerator::candidatesForFace(std::size_t fi) {
+  FaceCandidates& fc = faces_[fi];
+  fc.pair_begin = static_cast<std::int32_t>(kept_n_);
+  fc.pair_count = 0;
+  const std::size_t n = enumerateCells(fc.ref, false);
+  fc.cells = static_cast<std::int32_t>(n);
+  if (n == 0) return;
+  const Eigen::Vector3d centre = faceCentre(fc.ref, res_m_);
+  const Eigen::Vector3d ideal = centre + faceNormal(fc.ref.face) * (0.5 * (config_.view.min_m + config_.view.max_m));
+
+  // Verification of one cell (clearance, then occlusion); the position enters the table.
+  auto verify = [&](Cell& cell) -> std::int32_t {
+    ++counters_.verified;
+    const PositionKey key = positionKey(cell.index);
+    std::int32_t p = lookupPosition(key);
+    if (p < 0) p = insertPosition(cell.index, key);
+    if (p < 0) {
+      ++counters_.positions_overflow;
+      return -1;
+    }
+    if (!clearanceOk(p)) {
+      ++counters_.clearance_failed;
+      return -1;
+    }
+    if (!lineOfSight(fc.ref, cell.q_m)) {
+      ++counters_.occluded;
+      return -1;
+    }
+    return p;
+  };
+  auto pick = [&](std::size_t ci, std::int32_t p) -> bool {
+    if (kept_n_ >= max_kept_) {
+      ++counters_.candidates_overflow;
+      return false;
+    }
+    Cell& cell = cells_[ci];
+    cell.state = 2;
+    ViewPair& pr = pairs_[kept_n_++];
+    pair_n_ = kept_n_;
+    pr.position = p;
+    pr.face = static_cast<std::int32_t>(fi);
+    pr.pose = cell.pose;
+    pr.distance_m = static_cast<float>(cell.check.distance_m);
+    pr.cone_angle_rad = static_cast<float>(cell.check.cone_angle_rad);
+    positions_[static_cast<std::size_t>(p)].kept = true;
+    ++fc.pair_count;
+    ++counters_.kept;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cells_[i].state != 0) continue;
+      const double d2 = (cells_[i].q_m - cell.q_m).squaredNorm();
+      cells_[i].mind2 = fc.pair_count == 1 ? d2 : std::min(cells_[i].mind2, d2);
+    }
+    charge(n);
+    return true;
+  };
+
+  // First pick: nearest the ideal point (heap on minus the distance²).
+  heap_.clear();
+  for (std::size_t i = 0; i < n; ++i) heap_.push_back({-(cells_[i].q_m - ideal).squaredNorm(), static_cast<std::int32_t>(i)});
+  std::make_heap(heap_.begin(), heap_.end(), HeapLess{});
+  bool have_first = false;
+  while (!heap_.empty() && !have_first) {
+    std::pop_heap(heap_.begin(), heap_.end(), HeapLess{});
+    const std::size_t ci = static_cast<std::size_t>(heap_.back().cell);
+    heap_.pop_back();
+    const std::int32_t p = verify(cells_[ci]);
+    if (p < 0) {
+      cells_[ci].state = 1;
+      continue;
+    }
+    if (!pick(ci, p)) return;
+    have_first = true;
+  }
+  if (!have_first) return;
+  // Farthest-point sampling over the rest, with a lazy max-heap: keys only go stale downwards
+  // (mind2 only shrinks), so a popped entry whose key equals its cell's mind2 is the true maximum.
+  heap_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (cells_[i].state == 0) heap_.push_back({cells_[i].mind2, static_cast<std::int32_t>(i)});
+  }
+  std::make_heap(heap_.begin(), heap_.end(), HeapLess{});
+  while (!heap_.empty() && fc.pair_count < config_.max_per_face) {
+    std::pop_heap(heap_.begin(), heap_.end(), HeapLess{});
+    const HeapEntry top = heap_.back();
+    heap_.pop_back();
+    Cell& cell = cells_[static_cast<std::size_t>(top.cell)];
+    charge(1);
+    if (cell.state != 0) continue;
+    if (top.key > cell.mind2) {
+      heap_.push_back({cell.mind2, top.cell});
+      std::push_heap(heap_.begin(), heap_.end(), HeapLess{});
+      continue;
+    }
+    const std::int32_t p = verify(cell);
+    if (p < 0) {
+      cell.state = 1;
+      continue;
+    }
+    if (!pick(static_cast<std::size_t>(top.cell), p)) return;
+  }
+}
+
+void ViewpointGenerator::coverageForVoxel(std::size_t vi) {
+  const VoxelCandidates& v = voxels_[vi];
+  for (std::int32_t f = v.face_begin; f < v.face_begin + v.face_count; ++f) {
+    const FaceCandidates& fc = faces_[static_cast<std::size_t>(f)];
+    const std::size_t n = enumerateCells(fc.ref, true);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Cell& cell = cells_[i];
+      const std::int32_t p = lookupPosition(positionKey(cell.index));
+      bool already = false;
+      for (std::int32_t k = fc.pair_begin; k < fc.pair_begin + fc.pair_count && !already; ++k) {
+        already = pairs_[static_cast<std::size_t>(k)].position == p;
+      }
+      if (already) continue;
+      if (!lineOfSight(fc.ref, cell.q_m)) continue;
+      if (pair_n_ >= pairs_.size()) {
+        ++counters_.cover_pairs_overflow;
+        continue;
+      }
+      ViewPair& pr = pairs_[pair_n_++];
+      pr.position = p;
+      pr.face = f;
+      pr.pose = cell.pose;
+      pr.distance_m = static_cast<float>(cell.check.distance_m);
+      pr.cone_angle_rad = static_cast<float>(cell.check.cone_angle_rad);
+      ++counters_.cover_pairs;
+    }
+  }
+}
+
+bool ViewpointGenerator::prepareShots() {
+  // CSR: position -> its pairs, in pair order (kept pairs first).
+  std::fill(pos_pair_start_.begin(), pos_pair_start_.begin() + static_cast<std::ptrdiff_t>(position_n_ + 1), 0);
+  for (std::size_t i = 0; i < pair_n_; ++i) ++pos_pair_start_[static_cast<std::size_t>(pairs_[i].position) + 1];
+  for (std::size_t p = 0; p < position_n_; ++p) pos_pair_start_[p + 1] += pos_pair_start_[p];
+  // Fill with a moving cursor per position, then shift the starts back.
+  for (std::size_t i = 0; i < pair_n_; ++i) {
+    const std::size_t p = static_cast<std::size_t>(pairs_[i].position);
+    pos_pairs_[static_cast<std::size_t>(pos_pair_start_[p]++)] = static_cast<std::int32_t>(i);
+  }
+  for (std::size_t p = position_n_; p > 0; --p) pos_pair_start_[p] = pos_pair_start_[p - 1];
+  pos_pair_start_[0] = 0;
+  std::fill(assigned_.begin(), assigned_.begin() + static_cast<std::ptrdiff_t>(pair_n_), 0);
+  std::fill(home_shot_.begin(), home_shot_.begin() + static_cast<std::ptrdiff_t>(kept_n_), -1);
+  std::fill(stamp_.begin(), stamp_.begin() + static_cast<std::ptrdiff_t>(voxel_n_), -1);
+  return true;
+}
+
+bool ViewpointGenerator::fovOk(const CameraPose& pose, std::int32_t position, std::int32_t face) const {
+  const Eigen::Vector3d q = positionEnuM(position);
+  const Eigen::Vector3d c = faceCentre(faces_[static_cast<std::size_t>(face)].ref, res_m_);
+  const Eigen::Vector3d w = c - q;
+  const double angle = std::atan2(pose.axis_enu.cross(w).norm(), pose.axis_enu.dot(w));
+  return angle <= plan_view_.half_fov_rad;
+}
+
+void ViewpointGenerator::shotsForPosition(std::size_t p) {
+  CandidatePosition& pos = positions_[p];
+  pos.shot_begin = static_cast<std::int32_t>(shot_n_);
+  pos.shot_count = 0;
+  const std::int32_t b = pos_pair_start_[p], e = pos_pair_start_[p + 1];
+  if (b == e) return;
+  const Eigen::Vector3d q = positionEnuM(static_cast<std::int32_t>(p));
+  const std::int32_t pi = static_cast<std::int32_t>(p);
+  for (std::int32_t s = b; s < e; ++s) {
+    const std::int32_t seed = pos_pairs_[static_cast<std::size_t>(s)];
+    if (assigned_[static_cast<std::size_t>(seed)]) continue;
+    charge(static_cast<std::uint64_t>(3 * (e - b)));
+    // Seed pose, then try the mean direction of what it sees: keep it if it loses nothing.
+    CameraPose pose = pairs_[static_cast<std::size_t>(seed)].pose;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (std::int32_t k = b; k < e; ++k) {
+      const std::int32_t g = pos_pairs_[static_cast<std::size_t>(k)];
+      if (!fovOk(pose, pi, pairs_[static_cast<std::size_t>(g)].face)) continue;
+      mean += (faceCentre(faces_[static_cast<std::size_t>(pairs_[static_cast<std::size_t>(g)].face)].ref, res_m_) - q).normalized();
+    }
+    if (mean.norm() > 1e-9) {
+      const CameraPose alt = aimCamera(config_.camera, q, q + mean);
+      bool keeps_all = true;
+      for (std::int32_t k = b; k < e && keeps_all; ++k) {
+        const std::int32_t g = pos_pairs_[static_cast<std::size_t>(k)];
+        if (fovOk(pose, pi, pairs_[static_cast<std::size_t>(g)].face)) keeps_all = fovOk(alt, pi, pairs_[static_cast<std::size_t>(g)].face);
+      }
+      if (keeps_all) pose = alt;
+    }
+    // Count members first: a shot is stored whole or not at all.
+    std::int32_t members = 0;
+    for (std::int32_t k = b; k < e; ++k) {
+      if (fovOk(pose, pi, pairs_[static_cast<std::size_t>(pos_pairs_[static_cast<std::size_t>(k)])].face)) ++members;
+    }
+    if (shot_n_ >= shots_.size() || shot_member_n_ + static_cast<std::size_t>(members) > shot_members_.size() ||
+        shot_voxel_n_ + static_cast<std::size_t>(members) > shot_voxels_.size()) {
+      ++counters_.shots_overflow;
+      assigned_[static_cast<std::size_t>(seed)] = 1;
+      continue;
+    }
+    const std::int32_t shot_id = static_cast<std::int32_t>(shot_n_);
+    Shot& shot = shots_[shot_n_++];
+    shot.position = pi;
+    shot.pose = pose;
+    shot.member_begin = static_cast<std::int32_t>(shot_member_n_);
+    shot.voxel_begin = static_cast<std::int32_t>(shot_voxel_n_);
+    for (std::int32_t k = b; k < e; ++k) {
+      const std::int32_t g = pos_pairs_[static_cast<std::size_t>(k)];
+      const std::int32_t face = pairs_[static_cast<std::size_t>(g)].face;
+      if (!fovOk(pose, pi, face)) continue;
+      shot_members_[shot_member_n_++] = g;
+      assigned_[static_cast<std::size_t>(g)] = 1;
+      if (static_cast<std::size_t>(g) < kept_n_ && home_shot_[static_cast<std::size_t>(g)] < 0) home_shot_[static_cast<std::size_t>(g)] = shot_id;
+      const std::int32_t vox = faces_[static_cast<std::size_t>(face)].voxel;
+      if (stamp_[static_cast<std::size_t>(vox)] != shot_id) {
+        stamp_[static_cast<std::size_t>(vox)] = shot_id;
+        shot_voxels_[shot_voxel_n_++] = vox;
+      }
+    }
+    assigned_[static_cast<std::size_t>(seed)] = 1;  // (its own aim always passes; belt and braces)
+    shot.member_count = static_cast<std::int32_t>(shot_member_n_) - shot.member_begin;
+    shot.voxel_count = static_cast<std::int32_t>(shot_voxel_n_) - shot.voxel_begin;
+    ++pos.shot_count;
+    ++counters_.shots;
+  }
+}
+
+void ViewpointGenerator::finishShots() {
+  // CSR: voxel -> shots covering it.
+  for (std::size_t v = 0; v < voxel_n_; ++v) {
+    voxels_[v].shot_begin = 0;
+    voxels_[v].shot_count = 0;
+  }
+  for (std::size_t s = 0; s < shot_n_; ++s) {
+    for (std::int32_t vox : shotVoxels(shots_[s])) ++voxels_[static_cast<std::size_t>(vox)].shot_count;
+  }
+  std::int32_t acc = 0;
+  for (std::size_t v = 0; v < voxel_n_; ++v) {
+    voxels_[v].shot_begin = acc;
+    acc += voxels_[v].shot_count;
+    voxels_[v].shot_count = 0;
+  }
+  for (std::size_t s = 0; s < shot_n_; ++s) {
+    for (std::int32_t vox : shotVoxels(shots_[s])) {
+      VoxelCandidates& v = voxels_[static_cast<std::size_t>(vox)];
+      voxel_shots_[static_cast<std::size_t>(v.shot_begin + v.shot_count++)] = static_cast<std::int32_t>(s);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Position table and checks
+
+std::int32_t ViewpointGenerator::lookupPosition(PositionKey key) const {
+  std::size_t s = hashKey(key) & position_mask_;
+  for (;;) {
+    const std::int32_t p = position_slots_[s];
+    if (p < 0) return -1;
+    if (positions_[static_cast<std::size_t>(p)].key == key) return p;
+    s = (s + 1) & position_mask_;
+  }
+}
+
+std::int32_t ViewpointGenerator::insertPosition(map::VoxelIndex index, PositionKey key) {
+  if (position_n_ >= positions_.size()) return -1;
+  std::size_t s = hashKey(key) & position_mask_;
+  while (position_slots_[s] >= 0) s = (s + 1) & position_mask_;
+  const std::int32_t p = static_cast<std::int32_t>(position_n_++);
+  position_slots_[s] = p;
+  CandidatePosition& pos = positions_[static_cast<std::size_t>(p)];
+  pos = CandidatePosition{};
+  pos.index = index;
+  pos.key = key;
+  return p;
+}
+
+std::size_t ViewpointGenerator::memoryBytes() const {
+  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  return bytes(infra_) + bytes(voxels_) + bytes(faces_) + bytes(pairs_) + bytes(positions_) + bytes(position_slots_) + bytes(shots_) +
+         bytes(shot_members_) + bytes(shot_voxels_) + bytes(voxel_shots_) + bytes(home_shot_) + bytes(cells_) + bytes(heap_) +
+         bytes(pos_pair_start_) + bytes(pos_pairs_) + bytes(assigned_) + bytes(stamp_);
+}
+
+std::optional<std::int32_t> ViewpointGenerator::findPosition(PositionKey key) const {
+  const std::int32_t p = lookupPosition(key);
+  if (p < 0) return std::nullopt;
+  return p;
+}
+
+bool ViewpointGenerator::clearanceOk(std::int32_t position) {
+  CandidatePosition& pos = positions_[static_cast<std::size_t>(position)];
+  if (pos.clearance == 0) {
+    charge(clearance_cost_);
+    pos.clearance = map_->isKnownFree(map::centerOf(pos.index, res_m_), config_.clearance_m) ? 1 : 2;
+  }
+  return pos.clearance == 1;
+}
+
+bool ViewpointGenerator::lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m) {
+  SegmentStats stats;
+  const bool clear = faceSegmentClear(res_m_, face, q_m, MapOccupancy(*map_, config_.unknown), &stats);
+  charge(stats.lookups + 1);
+  return clear;
+}
+
+}  // namespace gatsbi::inspect

@@ -1,0 +1,291 @@
+#pragma once
+// Candidate viewpoints for the uninspected (BN) infrastructure voxels of the map (the paper's
+// "View Point Generation"), with everything the two GTSP reductions need.
+//
+// Per exposed face (neighbour known free) of every BN voxel: the free voxel centres q inside the
+// face's cone and distance band (with a planning margin: the cone, band and FOV are shrunk a little,
+// so a viewpoint flown slightly off still passes the exact rule), the camera aimed at the face
+// centre as the mount allows (the half-FOV condition checked), not blacklisted, known free with
+// clearance (map.isKnownFree(q, vehicle radius + margin)) and with line of sight under THE rule
+// (checkFaceView against the map, unknown space blocking). At most max_per_face are kept, spread by
+// farthest-point sampling: first the one nearest the ideal point (normal, middle of the band), then
+// each next the one farthest from those kept; ties go to the first in the fixed enumeration order
+// (normal distance, then the two lateral axes ascending). Only the picked ones are verified (lazy
+// verification gives exactly FPS over the valid set), so occlusion tests stay near cap per face.
+//
+// Covering: after all voxels, a second pass finds for every kept position every other (voxel, face)
+// it inspects; the pairs of a position are grouped into shots (one picture each: a pose and the
+// faces it inspects under the rule), which become the covering vertices.
+//
+// Anytime: begin() takes a snapshot of the BN voxels; step(budget) works voxel by voxel (a voxel
+// always completes once started) through the phases candidates -> coverage -> shots -> done and
+// resumes where it stopped. The map must not change between begin() and the end of the run.
+// Memory: everything is allocated in the constructor for CandidateConfig's capacities; begin() and
+// step() do not allocate. Overflow of any capacity is rejected and counted (CandidateCounters).
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/exec/budget.hpp"
+#include "core/inspect/camera.hpp"
+#include "core/inspect/view.hpp"
+#include "core/map/semantic_map.hpp"
+
+namespace gatsbi::inspect {
+
+// A viewpoint position is a free voxel centre; its key is the voxel index packed into 48 bits.
+using PositionKey = std::uint64_t;
+inline PositionKey positionKey(map::VoxelIndex v) {
+  return (static_cast<PositionKey>(static_cast<std::uint16_t>(v.i + map::kKeyOffset)) << 32) |
+         (static_cast<PositionKey>(static_cast<std::uint16_t>(v.j + map::kKeyOffset)) << 16) |
+         static_cast<PositionKey>(static_cast<std::uint16_t>(v.k + map::kKeyOffset));
+}
+inline map::VoxelIndex voxelOfKey(PositionKey key) {
+  return {static_cast<std::int32_t>((key >> 32) & 0xFFFF) - map::kKeyOffset, static_cast<std::int32_t>((key >> 16) & 0xFFFF) - map::kKeyOffset,
+          static_cast<std::int32_t>(key & 0xFFFF) - map::kKeyOffset};
+}
+
+// Fixed-capacity set of position keys (open addressing, no allocation after construction).
+class KeySet {
+ public:
+  explicit KeySet(std::size_t capacity);
+  bool insert(PositionKey key);  // false when full (counted in rejected())
+  bool contains(PositionKey key) const;
+  void clear();
+  std::size_t size() const { return size_; }
+  std::size_t capacity() const { return capacity_; }
+  std::uint64_t rejected() const { return rejected_; }
+
+ private:
+  std::size_t slotOf(PositionKey key) const;
+  std::vector<PositionKey> slots_;  // kEmptyKey marks a free slot
+  std::size_t mask_ = 0;
+  std::size_t capacity_ = 0;
+  std::size_t size_ = 0;
+  std::uint64_t rejected_ = 0;
+};
+
+// Viewpoint positions proven unreachable (e.g. no collision-free path): never offered again.
+class ViewpointBlacklist {
+ public:
+  explicit ViewpointBlacklist(std::size_t capacity = 4096) : keys_(capacity) {}
+  bool add(PositionKey key) { return keys_.insert(key); }
+  bool contains(PositionKey key) const { return keys_.contains(key); }
+  void clear() { keys_.clear(); }
+  std::size_t size() const { return keys_.size(); }
+  std::uint64_t rejected() const { return keys_.rejected(); }
+
+ private:
+  KeySet keys_;
+};
+
+struct CandidateConfig {
+  double resolution_m = 1.0;  // must equal the map's
+  ViewModel view;
+  CameraModel camera;
+  double clearance_m = 1.1;       // vehicle.radius_m + vehicle.safety_margin_m
+  std::int32_t max_per_face = 32; // planner.max_viewpoints_per_face
+  // Planning margin: candidates satisfy the rule shrunk by these (and so the exact rule too).
+  double margin_distance_m = 0.1;
+  double margin_cone_rad = degToRad(2.0);
+  double margin_fov_rad = degToRad(2.0);
+  UnknownSpace unknown = UnknownSpace::kBlocks;  // line of sight through unknown space
+  bool coverage = true;           // run the coverage pass and build shots (the covering variant)
+  // Only BN voxels inside the box of this half-size around the vehicle (0: the whole map).
+  double horizon_m = 0.0;
+  // Capacities (0: derived as noted).
+  std::size_t max_voxels = 4096;
+  std::size_t max_faces = 0;          // 3 * max_voxels
+  std::size_t max_candidates = 0;     // min(max_faces * max_per_face, 1 << 17): kept (viewpoint, face) pairs
+  std::size_t max_positions = 1 << 16;
+  std::size_t max_cover_pairs = 1 << 17;
+  std::size_t max_shots = 1 << 16;
+  std::size_t max_shot_members = 0;   // 2 * (max_candidates + max_cover_pairs)
+  std::size_t max_cells_per_face = 1 << 14;  // cone/band cells examined per face
+};
+
+// The configuration with every derived capacity (the 0s above) filled in and limits applied.
+CandidateConfig normalizedConfig(const CandidateConfig& config);
+
+// One viewpoint aimed at one face (a kept candidate, or a pair found by the coverage pass).
+struct ViewPair {
+  std::int32_t position = -1;  // index into positions
+  std::int32_t face = -1;      // index into faces
+  CameraPose pose;             // aimed at that face's centre
+  float distance_m = 0.0f;
+  float cone_angle_rad = 0.0f;
+};
+
+struct CandidatePosition {
+  map::VoxelIndex index;
+  PositionKey key = 0;
+  std::uint8_t clearance = 0;  // 0 not tested, 1 known free with clearance, 2 not
+  bool kept = false;           // kept by at least one face
+  std::int32_t shot_begin = 0;
+  std::int32_t shot_count = 0;
+};
+
+struct FaceCandidates {
+  FaceRef ref;
+  std::int32_t voxel = -1;       // index into voxels
+  std::int32_t pair_begin = 0;   // kept candidates: pairs [pair_begin, pair_begin + pair_count)
+  std::int32_t pair_count = 0;
+  std::int32_t cells = 0;        // cone/band cells passing the geometry (before clearance, occlusion)
+};
+
+struct VoxelCandidates {
+  map::VoxelIndex index;
+  std::uint8_t exposed_faces = 0;
+  std::int32_t face_begin = 0;
+  std::int32_t face_count = 0;
+  bool processed = false;         // candidates pass done for this voxel
+  std::int32_t candidates = 0;    // kept candidates over its faces (0 once processed: uninspectable)
+  std::int32_t shot_begin = 0;    // shots covering it: shotsOfVoxel()
+  std::int32_t shot_count = 0;
+};
+
+// One picture: a pose at a kept position and the pairs (faces) it inspects under the rule.
+struct Shot {
+  std::int32_t position = -1;
+  CameraPose pose;
+  std::int32_t member_begin = 0;  // shotMembers(): pair indices
+  std::int32_t member_count = 0;
+  std::int32_t voxel_begin = 0;   // shotVoxels(): distinct voxel indices
+  std::int32_t voxel_count = 0;
+};
+
+struct CandidateCounters {
+  std::uint64_t voxels = 0;
+  std::uint64_t faces = 0;
+  std::uint64_t cells = 0;              // cone/band cells examined
+  std::uint64_t cells_geometric = 0;    // passing distance, cone and FOV (with margin)
+  std::uint64_t blacklisted = 0;
+  std::uint64_t verified = 0;           // clearance + occlusion tests made
+  std::uint64_t clearance_failed = 0;
+  std::uint64_t occluded = 0;
+  std::uint64_t kept = 0;
+  std::uint64_t uninspectable_voxels = 0;
+  std::uint64_t cover_pairs = 0;
+  std::uint64_t shots = 0;
+  // Overflow (rejected and counted):
+  std::uint64_t voxels_truncated = 0;   // the BN query filled max_voxels (more may exist)
+  std::uint64_t faces_overflow = 0;
+  std::uint64_t cells_overflow = 0;
+  std::uint64_t positions_overflow = 0;
+  std::uint64_t candidates_overflow = 0;
+  std::uint64_t cover_pairs_overflow = 0;
+  std::uint64_t shots_overflow = 0;
+};
+
+enum class GeneratorPhase : std::uint8_t { kIdle = 0, kCandidates, kCoverage, kShots, kDone };
+enum class BeginStatus : std::uint8_t { kOk = 0, kResolutionMismatch, kBadConfig };
+
+class ViewpointGenerator {
+ public:
+  explicit ViewpointGenerator(const CandidateConfig& config);
+
+  const CandidateConfig& config() const { return config_; }
+  // Snapshot of the BN voxels (within the horizon of the vehicle); forgets the previous run.
+  BeginStatus begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist = nullptr);
+  // Works until the budget is exhausted or the run is done (then returns kDone). Charges one work
+  // unit per cell examined and per occupancy lookup; polls the budget before each voxel / position.
+  GeneratorPhase step(exec::Budget& budget);
+  GeneratorPhase phase() const { return phase_; }
+  bool done() const { return phase_ == GeneratorPhase::kDone; }
+
+  // --- results (valid for the processed part at any time) ---
+  std::span<const VoxelCandidates> voxels() const { return {voxels_.data(), voxel_n_}; }
+  std::span<const FaceCandidates> faces() const { return {faces_.data(), face_n_}; }
+  std::span<const ViewPair> pairs() const { return {pairs_.data(), pair_n_}; }
+  std::size_t keptPairCount() const { return kept_n_; }  // pairs [0, keptPairCount()) are kept candidates
+  std::span<const CandidatePosition> positions() const { return {positions_.data(), position_n_}; }
+  std::span<const Shot> shots() const { return {shots_.data(), shot_n_}; }
+  std::span<const std::int32_t> shotMembers(const Shot& s) const { return {shot_members_.data() + s.member_begin, static_cast<std::size_t>(s.member_count)}; }
+  std::span<const std::int32_t> shotVoxels(const Shot& s) const { return {shot_voxels_.data() + s.voxel_begin, static_cast<std::size_t>(s.voxel_count)}; }
+  std::span<const std::int32_t> shotsOfVoxel(const VoxelCandidates& v) const { return {voxel_shots_.data() + v.shot_begin, static_cast<std::size_t>(v.shot_count)}; }
+  // A shot containing kept pair p (-1 before the shots phase or if none was stored).
+  std::int32_t homeShot(std::int32_t pair) const { return pair >= 0 && static_cast<std::size_t>(pair) < kept_n_ ? home_shot_[static_cast<std::size_t>(pair)] : -1; }
+  Eigen::Vector3d positionEnuM(std::int32_t position) const { return map::centerOf(positions_[static_cast<std::size_t>(position)].index, res_m_); }
+  std::optional<std::int32_t> findPosition(PositionKey key) const;
+  const CandidateCounters& counters() const { return counters_; }
+  // Heap taken at construction (all of it; nothing is allocated later).
+  std::size_t memoryBytes() const;
+  // Voxels processed with no candidate at all: uninspectable from the current map.
+  std::size_t uninspectableCount() const { return static_cast<std::size_t>(counters_.uninspectable_voxels); }
+
+ private:
+  struct Cell {
+    map::VoxelIndex index;
+    Eigen::Vector3d q_m;
+    CameraPose pose;
+    ViewCheck check;
+    double mind2 = 0.0;
+    std::uint8_t state = 0;  // 0 open, 1 rejected, 2 picked
+  };
+  struct HeapEntry {
+    double key;
+    std::int32_t cell;
+  };
+
+  std::size_t enumerateCells(const FaceRef& face, bool for_coverage);
+  void candidatesForVoxel(std::size_t v);
+  void candidatesForFace(std::size_t f);
+  void coverageForVoxel(std::size_t v);
+  bool prepareShots();
+  void shotsForPosition(std::size_t p);
+  void finishShots();
+  // Position table.
+  std::int32_t lookupPosition(PositionKey key) const;
+  std::int32_t insertPosition(map::VoxelIndex index, PositionKey key);
+  bool clearanceOk(std::int32_t position);
+  bool lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m);
+  bool fovOk(const CameraPose& pose, std::int32_t position, std::int32_t face) const;
+  void charge(std::uint64_t units) { work_ += units; }
+
+  CandidateConfig config_;
+  ViewModel plan_view_;
+  double res_m_ = 1.0;
+  const map::SemanticMap* map_ = nullptr;
+  const ViewpointBlacklist* blacklist_ = nullptr;
+  GeneratorPhase phase_ = GeneratorPhase::kIdle;
+  std::size_t cursor_ = 0;
+  std::uint64_t work_ = 0;
+  std::uint64_t clearance_cost_ = 1;
+
+  std::vector<map::InfraVoxel> infra_;
+  std::vector<VoxelCandidates> voxels_;
+  std::size_t voxel_n_ = 0;
+  std::vector<FaceCandidates> faces_;
+  std::size_t face_n_ = 0;
+  std::vector<ViewPair> pairs_;
+  std::size_t pair_n_ = 0;
+  std::size_t kept_n_ = 0;
+  std::size_t max_kept_ = 0;
+  std::vector<CandidatePosition> positions_;
+  std::size_t position_n_ = 0;
+  std::vector<std::int32_t> position_slots_;
+  std::size_t position_mask_ = 0;
+  std::vector<Shot> shots_;
+  std::size_t shot_n_ = 0;
+  std::vector<std::int32_t> shot_members_;
+  std::size_t shot_member_n_ = 0;
+  std::vector<std::int32_t> shot_voxels_;
+  std::size_t shot_voxel_n_ = 0;
+  std::vector<std::int32_t> voxel_shots_;
+  std::vector<std::int32_t> home_shot_;
+  // Scratch.
+  std::vector<Cell> cells_;
+  std::vector<HeapEntry> heap_;
+  std::vector<std::int32_t> pos_pair_start_;  // CSR position -> pairs (shots phase)
+  std::vector<std::int32_t> pos_pairs_;
+  std::vector<std::int32_t> group_;           // pairs of one position
+  std::vector<std::uint8_t> assigned_;
+  std::vector<std::int32_t> stamp_;           // per voxel, for distinct voxel lists
+  CandidateCounters counters_;
+};
+
+}  // namespace gatsbi::inspect

@@ -1,0 +1,247 @@
+// Candidate generation on a mapped wall scene: every candidate satisfies the rule from its own
+// pose, respects clearance, cap and blacklist; farthest-point spread; determinism and resumability.
+#include <algorithm>
+#include <cstdio>
+#include <set>
+#include <tuple>
+
+#include <gtest/gtest.h>
+
+#include "core/inspect/viewpoints.hpp"
+#include "test/unit/inspect/planning_fixture.hpp"
+
+namespace gatsbi::inspect {
+namespace {
+
+using test::kVehicle;
+using test::runToDone;
+using test::sharedWallMap;
+using test::wallConfig;
+
+class Candidates : public ::testing::TestWithParam<double> {};
+
+TEST_P(Candidates, EveryCandidateSatisfiesTheRuleClearanceAndCap) {
+  const double r = GetParam();
+  const map::SemanticMap& m = sharedWallMap(r);
+  const CandidateConfig cfg = wallConfig(r, 6);
+  ViewpointGenerator g(cfg);
+  runToDone(g, m);
+  ASSERT_GT(g.voxels().size(), 10u);
+  ASSERT_GT(g.keptPairCount(), 50u);
+  const MapOccupancy occ(m);
+  std::size_t with = 0;
+  for (const FaceCandidates& f : g.faces()) {
+    EXPECT_LE(f.pair_count, cfg.max_per_face);
+    std::set<PositionKey> seen;
+    for (std::int32_t k = f.pair_begin; k < f.pair_begin + f.pair_count; ++k) {
+      const ViewPair& p = g.pairs()[static_cast<std::size_t>(k)];
+      const CandidatePosition& pos = g.positions()[static_cast<std::size_t>(p.position)];
+      const Eigen::Vector3d q = g.positionEnuM(p.position);
+      EXPECT_EQ(m.label(pos.index), map::Label::kFree);
+      EXPECT_TRUE(m.isKnownFree(q, cfg.clearance_m));
+      EXPECT_TRUE(pos.kept);
+      EXPECT_EQ(pos.key, positionKey(pos.index));
+      EXPECT_EQ(voxelOfKey(pos.key), pos.index);
+      EXPECT_TRUE(seen.insert(pos.key).second) << "a position twice for one face";
+      // The exact rule, from the pose rebuilt from the stored yaw and pitch.
+      const Eigen::Vector3d axis = opticalAxis(p.pose.yaw_enu_rad, p.pose.pitch_rad);
+      const ViewCheck chk = checkFaceView(cfg.view, r, f.ref, q, axis, occ);
+      EXPECT_EQ(chk.verdict, ViewVerdict::kInspected) << toString(chk.verdict);
+      // And with the planning margin.
+      EXPECT_TRUE(checkViewGeometry(cfg.view.shrunk(cfg.margin_distance_m, cfg.margin_cone_rad, cfg.margin_fov_rad), r, f.ref, q, axis).inspected());
+      EXPECT_NEAR(p.distance_m, chk.distance_m, 1e-5);
+    }
+    if (f.pair_count > 0) ++with;
+  }
+  EXPECT_GT(with, g.faces().size() / 3);
+  // Uninspectable voxels are exactly those with no candidate.
+  std::size_t none = 0;
+  for (const VoxelCandidates& v : g.voxels()) {
+    EXPECT_TRUE(v.processed);
+    none += v.candidates == 0;
+  }
+  EXPECT_EQ(none, g.uninspectableCount());
+}
+
+TEST_P(Candidates, CapKeepsAFarthestPointPrefix) {
+  const double r = GetParam();
+  const map::SemanticMap& m = sharedWallMap(r);
+  ViewpointGenerator big(wallConfig(r, 12));
+  ViewpointGenerator small(wallConfig(r, 3));
+  runToDone(big, m);
+  runToDone(small, m);
+  ASSERT_EQ(big.faces().size(), small.faces().size());
+  for (std::size_t f = 0; f < big.faces().size(); ++f) {
+    const FaceCandidates& fb = big.faces()[f];
+    const FaceCandidates& fs = small.faces()[f];
+    ASSERT_EQ(fs.pair_count, std::min(fb.pair_count, 3));
+    for (std::int32_t k = 0; k < fs.pair_count; ++k) {
+      const auto& pb = big.pairs()[static_cast<std::size_t>(fb.pair_begin + k)];
+      const auto& ps = small.pairs()[static_cast<std::size_t>(fs.pair_begin + k)];
+      EXPECT_EQ(big.positions()[static_cast<std::size_t>(pb.position)].key, small.positions()[static_cast<std::size_t>(ps.position)].key);
+    }
+    // Spread: each pick after the first is at least as far from the earlier ones as any later pick.
+    for (std::int32_t k = 2; k < fb.pair_count; ++k) {
+      auto q = [&](std::int32_t i) { return big.positionEnuM(big.pairs()[static_cast<std::size_t>(fb.pair_begin + i)].position); };
+      auto minDist = [&](std::int32_t i, std::int32_t upto) {
+        double d = 1e9;
+        for (std::int32_t j = 0; j < upto; ++j) d = std::min(d, (q(i) - q(j)).norm());
+        return d;
+      };
+      EXPECT_GE(minDist(k - 1, k - 1) + 1e-9, minDist(k, k - 1));
+    }
+  }
+}
+
+TEST_P(Candidates, BlacklistedPositionsAreNeverOffered) {
+  const double r = GetParam();
+  const map::SemanticMap& m = sharedWallMap(r);
+  ViewpointGenerator g(wallConfig(r, 6));
+  runToDone(g, m);
+  ViewpointBlacklist bl(256);
+  for (std::size_t k = 0; k < g.keptPairCount() && bl.size() < 40; k += 3) {
+    EXPECT_TRUE(bl.add(g.positions()[static_cast<std::size_t>(g.pairs()[k].position)].key));
+  }
+  ViewpointGenerator h(wallConfig(r, 6));
+  runToDone(h, m, &bl);
+  EXPECT_GT(h.counters().blacklisted, 0u);
+  for (std::size_t k = 0; k < h.pairs().size(); ++k) {
+    EXPECT_FALSE(bl.contains(h.positions()[static_cast<std::size_t>(h.pairs()[k].position)].key));
+  }
+  EXPECT_GT(h.keptPairCount(), 0u);
+}
+
+TEST_P(Candidates, DeterministicAndResumableUnderAnyBudget) {
+  const double r = GetParam();
+  const map::SemanticMap& m = sharedWallMap(r);
+  ViewpointGenerator a(wallConfig(r, 5));
+  runToDone(a, m);
+  ViewpointGenerator b(wallConfig(r, 5));
+  ASSERT_EQ(b.begin(m, kVehicle), BeginStatus::kOk);
+  int calls = 0;
+  std::size_t processed_before = 0;
+  while (!b.done() && calls < 1000000) {
+    exec::Budget tiny = exec::Budget::work(1);
+    b.step(tiny);
+    ++calls;
+    // Anytime: the processed part only grows, one unit per call.
+    std::size_t processed = 0;
+    for (const auto& v : b.voxels()) processed += v.processed;
+    EXPECT_GE(processed, processed_before);
+    processed_before = processed;
+  }
+  ASSERT_TRUE(b.done());
+  EXPECT_GT(calls, static_cast<int>(a.voxels().size()));
+  auto sig = [](const ViewpointGenerator& g) {
+    std::vector<std::tuple<PositionKey, std::int32_t, double, double>> s;
+    for (const auto& p : g.pairs()) s.emplace_back(g.positions()[static_cast<std::size_t>(p.position)].key, p.face, p.pose.yaw_enu_rad, p.pose.pitch_rad);
+    for (const auto& sh : g.shots()) s.emplace_back(g.positions()[static_cast<std::size_t>(sh.position)].key, -sh.member_count, sh.pose.yaw_enu_rad, sh.pose.pitch_rad);
+    return s;
+  };
+  EXPECT_EQ(sig(a), sig(b));
+}
+
+TEST_P(Candidates, ShotsInspectEveryFaceTheyClaim) {
+  const double r = GetParam();
+  const map::SemanticMap& m = sharedWallMap(r);
+  const CandidateConfig cfg = wallConfig(r, 4);
+  ViewpointGenerator g(cfg);
+  runToDone(g, m);
+  ASSERT_GT(g.shots().size(), 0u);
+  EXPECT_GT(g.counters().cover_pairs, 0u);
+  const MapOccupancy occ(m);
+  std::size_t multi = 0;
+  for (const Shot& s : g.shots()) {
+    const Eigen::Vector3d q = g.positionEnuM(s.position);
+    ASSERT_GT(s.member_count, 0);
+    for (std::int32_t pi : g.shotMembers(s)) {
+      const ViewPair& p = g.pairs()[static_cast<std::size_t>(pi)];
+      EXPECT_EQ(p.position, s.position);
+      EXPECT_TRUE(checkFaceView(cfg.view, r, g.faces()[static_cast<std::size_t>(p.face)].ref, q, s.pose.axis_enu, occ).inspected());
+    }
+    multi += s.voxel_count > 1;
+  }
+  EXPECT_GT(multi, g.shots().size() / 4) << "shared viewpoints should see several voxels";
+  // Every kept pair has a home shot; every voxel with candidates is covered by some shot.
+  for (std::size_t k = 0; k < g.keptPairCount(); ++k) EXPECT_GE(g.homeShot(static_cast<std::int32_t>(k)), 0);
+  for (const VoxelCandidates& v : g.voxels()) EXPECT_EQ(v.candidates > 0, v.shot_count > 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Resolutions, Candidates, ::testing::Values(1.0, 0.5));
+
+TEST(CandidatesSpecial, UpFacingCameraCannotSeeAWallAboveTheGround) {
+  const map::SemanticMap& m = sharedWallMap(1.0);
+  CandidateConfig cfg = wallConfig(1.0, 4);
+  cfg.camera.mount = Mount::kUp;
+  ViewpointGenerator g(cfg);
+  runToDone(g, m);
+  EXPECT_GT(g.voxels().size(), 0u);
+  EXPECT_EQ(g.uninspectableCount(), g.voxels().size());
+  EXPECT_EQ(g.keptPairCount(), 0u);
+}
+
+TEST(CandidatesSpecial, ForwardCameraSeesTheWallsFrontNotItsTop) {
+  const map::SemanticMap& m = sharedWallMap(1.0);
+  CandidateConfig cfg = wallConfig(1.0, 4);
+  cfg.camera.mount = Mount::kForward;
+  ViewpointGenerator g(cfg);
+  runToDone(g, m);
+  std::size_t front = 0, top = 0;
+  for (const FaceCandidates& f : g.faces()) {
+    if (f.ref.face == map::Face::kNegX) front += f.pair_count;
+    if (f.ref.face == map::Face::kPosZ) top += f.pair_count;
+  }
+  EXPECT_GT(front, 0u);
+  EXPECT_EQ(top, 0u);
+}
+
+TEST(CandidatesSpecial, CapacitiesOverflowAreCountedAndBadSetupRefused) {
+  const map::SemanticMap& m = sharedWallMap(1.0);
+  CandidateConfig cfg = wallConfig(1.0, 8);
+  cfg.max_voxels = 5;
+  cfg.max_candidates = 7;
+  ViewpointGenerator g(cfg);
+  runToDone(g, m);
+  EXPECT_EQ(g.voxels().size(), 5u);
+  EXPECT_EQ(g.counters().voxels_truncated, 1u);
+  EXPECT_LE(g.keptPairCount(), 7u);
+  EXPECT_GT(g.counters().candidates_overflow, 0u);
+  CandidateConfig wrong = wallConfig(0.5, 4);
+  ViewpointGenerator w(wrong);
+  EXPECT_EQ(w.begin(m, kVehicle), BeginStatus::kResolutionMismatch);
+  CandidateConfig bad = wallConfig(1.0, 4);
+  bad.view.min_m = 9.0;
+  ViewpointGenerator b(bad);
+  EXPECT_EQ(b.begin(m, kVehicle), BeginStatus::kBadConfig);
+}
+
+TEST(CandidatesSpecial, MemoryIsTakenAtConstructionAndReported) {
+  CandidateConfig defaults;
+  ViewpointGenerator g(defaults);
+  const std::size_t bytes = g.memoryBytes();
+  std::printf("ViewpointGenerator at default capacities: %.1f MiB\n", static_cast<double>(bytes) / (1 << 20));
+  EXPECT_GT(bytes, 1u << 20);
+  const auto& m = sharedWallMap(1.0);
+  CandidateConfig small = wallConfig(1.0, 4);
+  ViewpointGenerator s(small);
+  const std::size_t before = s.memoryBytes();
+  runToDone(s, m);
+  EXPECT_EQ(s.memoryBytes(), before);
+}
+
+TEST(CandidatesSpecial, KeySetRejectsAndCountsWhenFull) {
+  KeySet s(3);
+  EXPECT_TRUE(s.insert(1));
+  EXPECT_TRUE(s.insert(2));
+  EXPECT_TRUE(s.insert(2));
+  EXPECT_TRUE(s.insert(3));
+  EXPECT_FALSE(s.insert(4));
+  EXPECT_EQ(s.rejected(), 1u);
+  EXPECT_TRUE(s.contains(3));
+  EXPECT_FALSE(s.contains(4));
+  s.clear();
+  EXPECT_FALSE(s.contains(1));
+}
+
+}  // namespace
+}  // namespace gatsbi::inspect
