@@ -39,6 +39,7 @@ void Instance::reset(ClusterModel model) {
   m_ = 0;
   memberships_ = 0;
   start_ = kNoVertex;
+  asymmetric_pairs_ = 0;
   member_start_[0] = 0;
   std::fill(cluster_size_.begin(), cluster_size_.end(), 0);
   problem_cluster_ = kNoCluster;
@@ -142,7 +143,7 @@ Status Instance::setStartVertex(VertexId v) {
 Status Instance::makeOpenPathFromStart() {
   if (start_ == kNoVertex) return Status::kInvalidVertex;
   for (VertexId u = 0; u < n_; ++u) {
-    if (u != start_) costs_[static_cast<std::size_t>(u) * stride_ + static_cast<std::size_t>(start_)] = 0.0;
+    if (u != start_) setCost(u, start_, 0.0);
   }
   return Status::kOk;
 }
@@ -150,7 +151,10 @@ Status Instance::makeOpenPathFromStart() {
 Status Instance::setCost(VertexId from, VertexId to, Cost cost) {
   if (from < 0 || from >= n_ || to < 0 || to >= n_) return Status::kInvalidVertex;
   if (std::isnan(cost) || cost < 0.0) return Status::kInvalidCost;
-  costs_[static_cast<std::size_t>(from) * stride_ + static_cast<std::size_t>(to)] = cost;
+  Cost& slot = costs_[static_cast<std::size_t>(from) * stride_ + static_cast<std::size_t>(to)];
+  const Cost back = costs_[static_cast<std::size_t>(to) * stride_ + static_cast<std::size_t>(from)];
+  if (from != to) asymmetric_pairs_ += static_cast<std::int64_t>(cost != back) - static_cast<std::int64_t>(slot != back);
+  slot = cost;
   return Status::kOk;
 }
 
@@ -160,7 +164,7 @@ Status Instance::setSymmetricCost(VertexId a, VertexId b, Cost cost) {
   return setCost(b, a, cost);
 }
 
-bool Instance::isSymmetric() const {
+bool Instance::isSymmetricSlow() const {
   for (VertexId a = 0; a < n_; ++a) {
     for (VertexId b = a + 1; b < n_; ++b) {
       if (cost(a, b) != cost(b, a)) return false;

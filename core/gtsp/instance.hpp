@@ -63,8 +63,11 @@ class Instance {
   ClusterId clusterOf(VertexId v) const { return members_[static_cast<std::size_t>(member_start_[static_cast<std::size_t>(v)])]; }
   // Vertices in (or covering) the cluster.
   std::int32_t clusterSize(ClusterId c) const { return cluster_size_[static_cast<std::size_t>(c)]; }
-  // True when cost(a, b) == cost(b, a) for every pair (O(n^2)).
-  bool isSymmetric() const;
+  // True when cost(a, b) == cost(b, a) for every pair: O(1), from a count of asymmetric pairs
+  // that addVertex() (always symmetric) and setCost() keep up to date.
+  bool isSymmetric() const { return asymmetric_pairs_ == 0; }
+  // The same by scanning the matrix (O(n^2)), for tests.
+  bool isSymmetricSlow() const;
 
   // Checks that the instance can be solved at all: clusters exist, none is empty, none is cut
   // off by infinite costs. On failure problemCluster() names the offending cluster.
@@ -88,6 +91,7 @@ class Instance {
   std::int32_t m_ = 0;
   std::int32_t memberships_ = 0;
   VertexId start_ = kNoVertex;
+  std::int64_t asymmetric_pairs_ = 0;  // unordered pairs {a, b} with cost(a, b) != cost(b, a)
   std::vector<Cost> costs_;
   std::vector<Point3> points_;
   std::vector<std::uint8_t> has_point_;

@@ -40,6 +40,7 @@ Solver::Solver(const SolverConfig& config)
   removed_.assign(m, 0);
   tmp_.assign(std::max(n, m) + 1, 0);
   cdist_.assign(m, 0.0);
+  row_buf_.assign(n, 0.0);
 }
 
 void Solver::poll() {
@@ -47,6 +48,25 @@ void Solver::poll() {
   budget_->charge(work_ - charged_);
   charged_ = work_;
   stop_ = budget_->exhausted();
+  // Fraction of this call's budget used (work or time, whichever is further along); stays 0
+  // for an unlimited budget.
+  double f = 0.0;
+  if (span_work_ > 0) f = static_cast<double>(budget_->workUsed() - start_work_) / static_cast<double>(span_work_);
+  if (span_us_ > 0) {
+    const double ft = static_cast<double>(budget_->clock()->nowUs() - start_us_) / static_cast<double>(span_us_);
+    f = std::max(f, ft);
+  }
+  progress_ = std::clamp(f, 0.0, 1.0);
+}
+
+double Solver::temperature() const {
+  // Anneal: the configured start temperature while the budget is fresh, falling geometrically to
+  // accept_temperature_end of it as the budget runs out (long budgets explore, the end exploits).
+  const double t0 = config_.accept_temperature * best_cost_ / m_;
+  if (config_.accept_temperature_end <= 0.0 || config_.accept_temperature_end >= 1.0) return t0;
+  // A budget without a work limit or a deadline has no fraction: stay at the midpoint.
+  const double f = span_work_ == 0 && span_us_ == 0 ? 0.5 : progress_;
+  return t0 * std::pow(config_.accept_temperature_end, f);
 }
 
 Status Solver::load(const Instance& instance) {
@@ -78,21 +98,42 @@ Status Solver::load(const Instance& instance) {
     cl_[static_cast<std::size_t>(k)] = c;
   }
 
-  // Copy in cluster order; infinite costs are replaced by a penalty once the largest finite
-  // cost is known (any tour with an infinite edge must cost more than any tour without one).
+  // One pass over the instance's matrix: copy in cluster order (infinite costs are replaced by a
+  // penalty below, once the largest finite cost is known: any tour with an infinite edge must
+  // cost more than any tour without one) and, for a symmetric instance (the instance keeps
+  // count, O(1)), the nearest-cluster candidate lists from the rows just copied.
+  symmetric_ = instance.isSymmetric();
+  k_ = std::max(0, std::min(std::max(config_.neighbour_clusters, 1), m_ - 1));
+  const bool fused = symmetric_ && k_ > 0;
   double max_finite = 0.0;
   bool any_infinite = false;
-  for (std::int32_t a = 0; a < n_; ++a) {
-    const Cost* row = instance.costRow(ext_[static_cast<std::size_t>(a)]);
-    double* out = d_.data() + static_cast<std::size_t>(a) * static_cast<std::size_t>(n_);
-    for (std::int32_t b = 0; b < n_; ++b) {
-      const Cost c = row[ext_[static_cast<std::size_t>(b)]];
-      out[b] = c;
-      const bool inf = c == kInfiniteCost;
-      any_infinite = any_infinite || inf;
-      max_finite = inf ? max_finite : std::max(max_finite, c);
+  for (std::int32_t ca = 0; ca < m_; ++ca) {
+    if (fused) std::fill(cdist_.begin(), cdist_.begin() + m_, kHuge);
+    for (std::int32_t a = clusterBegin(ca); a < clusterEnd(ca); ++a) {
+      // Stream the instance's row into a contiguous buffer first (sequential reads the prefetcher
+      // follows), then gather from it in cluster order while it is in L1.
+      const Cost* src = instance.costRow(ext_[static_cast<std::size_t>(a)]);
+      std::copy(src, src + n_, row_buf_.begin());
+      const double* row = row_buf_.data();
+      double* out = d_.data() + static_cast<std::size_t>(a) * static_cast<std::size_t>(n_);
+      for (std::int32_t b = 0; b < n_; ++b) {
+        const Cost c = row[ext_[static_cast<std::size_t>(b)]];
+        out[b] = c;
+        const bool inf = c == kInfiniteCost;
+        any_infinite = any_infinite || inf;
+        max_finite = inf ? max_finite : std::max(max_finite, c);
+      }
+      out[a] = 0.0;
+      if (fused) {
+        // Vertices are sorted by cluster: a segmented minimum per cluster, no scatter.
+        for (std::int32_t cb = 0; cb < m_; ++cb) {
+          double lo = cdist_[static_cast<std::size_t>(cb)];
+          for (std::int32_t b = clusterBegin(cb); b < clusterEnd(cb); ++b) lo = std::min(lo, out[b]);
+          cdist_[static_cast<std::size_t>(cb)] = lo;
+        }
+      }
     }
-    out[a] = 0.0;
+    if (fused) selectNeighbours(ca);
   }
   penalty_ = std::max((max_finite + 1.0) * static_cast<double>(m_ + 2), 1.0);
   eps_ = 1e-9 * std::max(max_finite, 1e-3);
@@ -105,25 +146,12 @@ Status Solver::load(const Instance& instance) {
       if (reach != Status::kOk) return reach;
     }
   }
-  symmetric_ = true;
-  // Symmetry check in tiles, so that the transposed reads stay in cache.
-  constexpr std::int32_t kTile = 32;
-  for (std::int32_t ta = 0; ta < n_ && symmetric_; ta += kTile) {
-    for (std::int32_t tb = ta; tb < n_ && symmetric_; tb += kTile) {
-      for (std::int32_t a = ta; a < std::min(ta + kTile, n_); ++a) {
-        for (std::int32_t b = std::max(tb, a + 1); b < std::min(tb + kTile, n_); ++b) {
-          if (d(a, b) != d(b, a)) symmetric_ = false;
-        }
-      }
-    }
-  }
+  if (!fused) buildNeighbours();
   smallest_cluster_ = 0;
   for (std::int32_t c = 1; c < m_; ++c) {
     if (clusterEnd(c) - clusterBegin(c) < clusterEnd(smallest_cluster_) - clusterBegin(smallest_cluster_)) smallest_cluster_ = c;
   }
   start_cluster_ = instance.startVertex() == kNoVertex ? kNoCluster : instance.clusterOf(instance.startVertex());
-  k_ = std::max(0, std::min(std::max(config_.neighbour_clusters, 1), m_ - 1));
-  buildNeighbours();
   instance_ = &instance;
   iterations_ = 0;
   since_best_ = 0;
@@ -135,6 +163,7 @@ Status Solver::load(const Instance& instance) {
 }
 
 void Solver::buildNeighbours() {
+  // Asymmetric instances: the distance between two clusters is the cheapest edge either way.
   if (k_ == 0) return;
   for (std::int32_t a = 0; a < m_; ++a) {
     std::fill(cdist_.begin(), cdist_.begin() + m_, kHuge);
@@ -147,18 +176,23 @@ void Solver::buildNeighbours() {
         slot = std::min(slot, x);
       }
     }
-    std::int32_t count = 0;
-    for (std::int32_t b = 0; b < m_; ++b) {
-      if (b != a) tmp_[static_cast<std::size_t>(count++)] = b;
-    }
-    auto closer = [this](std::int32_t x, std::int32_t y) {
-      const double dx = cdist_[static_cast<std::size_t>(x)], dy = cdist_[static_cast<std::size_t>(y)];
-      return dx < dy || (dx == dy && x < y);
-    };
-    std::nth_element(tmp_.begin(), tmp_.begin() + (k_ - 1), tmp_.begin() + count, closer);
-    std::sort(tmp_.begin(), tmp_.begin() + k_, closer);
-    std::copy(tmp_.begin(), tmp_.begin() + k_, nbr_.begin() + static_cast<std::ptrdiff_t>(a) * k_);
+    selectNeighbours(a);
   }
+}
+
+void Solver::selectNeighbours(std::int32_t a) {
+  // The k_ clusters nearest to a by cdist_ (ties by id), nearest first.
+  std::int32_t count = 0;
+  for (std::int32_t b = 0; b < m_; ++b) {
+    if (b != a) tmp_[static_cast<std::size_t>(count++)] = b;
+  }
+  auto closer = [this](std::int32_t x, std::int32_t y) {
+    const double dx = cdist_[static_cast<std::size_t>(x)], dy = cdist_[static_cast<std::size_t>(y)];
+    return dx < dy || (dx == dy && x < y);
+  };
+  std::nth_element(tmp_.begin(), tmp_.begin() + (k_ - 1), tmp_.begin() + count, closer);
+  std::sort(tmp_.begin(), tmp_.begin() + k_, closer);
+  std::copy(tmp_.begin(), tmp_.begin() + k_, nbr_.begin() + static_cast<std::ptrdiff_t>(a) * k_);
 }
 
 double Solver::recomputeCost() const {
@@ -446,7 +480,9 @@ bool Solver::tryOrOpt(std::int32_t c) {
         const std::int32_t q = pos_[static_cast<std::size_t>(nb[i])];
         for (std::int32_t g = q - 1; g <= q; ++g) {
           // Gap g -> g+1 must lie outside the segment and not be the segment's own place.
-          if (((g - p + 1) % len_ + len_) % len_ <= seg) continue;
+          std::int32_t rel = g - p + 1;
+          rel = rel < 0 ? rel + len_ : (rel >= len_ ? rel - len_ : rel);
+          if (rel <= seg) continue;
           const std::int32_t u = vAt(g), w = vAt(g + 1);
           const double base = d(u, w);
           const double fwd = d(u, f) + d(l, w) - base - gain;
@@ -567,6 +603,10 @@ void Solver::localSearch() {
 }
 
 void Solver::perturb() {
+  if (config_.double_bridge > 0.0 && len_ >= 8 && rng_.unit() < config_.double_bridge) {
+    doubleBridge();
+    return;
+  }
   const std::int32_t max_remove =
       std::max(2, std::min(config_.max_removal, static_cast<std::int32_t>(config_.removal_fraction * m_)));
   const std::int32_t r = std::min(m_ - 1, 1 + rng_.below(max_remove));
@@ -620,6 +660,26 @@ void Solver::perturb() {
     choice_[static_cast<std::size_t>(c)] = vertex;
   }
   for (std::int32_t i = 0; i < count; ++i) pushAround(pos_[static_cast<std::size_t>(removed_[static_cast<std::size_t>(i)])]);
+  cost_ = recomputeCost();
+  recomputePrefix();
+}
+
+void Solver::doubleBridge() {
+  // Segment exchange (a local double bridge): ... a | B | C | d ... becomes ... a | C | B | d ...
+  // with B and C each 1..max_removal/2 clusters, then the local search repairs the junctions.
+  const std::int32_t cap = std::max(1, std::min(config_.max_removal / 2, (len_ - 2) / 2));
+  const std::int32_t lb = 1 + rng_.below(cap), lc = 1 + rng_.below(cap);
+  const std::int32_t s0 = rng_.below(len_);
+  for (std::int32_t t = 0; t < lb + lc; ++t) tmp_[static_cast<std::size_t>(t)] = order_[static_cast<std::size_t>(wrap(s0 + t))];
+  std::int32_t w = 0;
+  for (std::int32_t t = 0; t < lc; ++t) order_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(lb + t)];
+  for (std::int32_t t = 0; t < lb; ++t) order_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(t)];
+  for (std::int32_t t = 0; t < lb + lc; ++t) pos_[static_cast<std::size_t>(order_[static_cast<std::size_t>(wrap(s0 + t))])] = wrap(s0 + t);
+  pushAround(s0);
+  pushAround(s0 + lc);
+  pushAround(s0 + lb + lc);
+  for (std::int32_t t = 0; t < lb + lc; t += 4) push(order_[static_cast<std::size_t>(wrap(s0 + t))]);
+  work_ += static_cast<std::uint64_t>(lb + lc);
   cost_ = recomputeCost();
   recomputePrefix();
 }
@@ -715,6 +775,14 @@ SolveResult Solver::solve(exec::Budget& budget) {
   }
   budget_ = &budget;
   stop_ = false;
+  start_work_ = budget.workUsed();
+  span_work_ = budget.workLimit() == exec::Budget::kNoWorkLimit ? 0 : budget.workLeft();
+  span_us_ = 0;
+  if (budget.hasDeadline()) {
+    start_us_ = budget.clock()->nowUs();
+    span_us_ = std::max<exec::TimeUs>(budget.deadlineUs() - start_us_, 1);
+  }
+  progress_ = 0.0;
   const std::uint64_t work_at_start = work_;
   charged_ = work_;
   const bool had_tour = has_tour_;
@@ -744,7 +812,7 @@ SolveResult Solver::solve(exec::Budget& budget) {
       }
       bool accept = cost_ < acc_cost_ + eps_;
       if (!accept && config_.accept_temperature > 0.0) {
-        const double t = config_.accept_temperature * best_cost_ / m_;
+        const double t = temperature();
         accept = rng_.unit() < std::exp(-(cost_ - acc_cost_) / t);
       }
       if (config_.reset_after_per_cluster > 0.0 && since_best_ > config_.reset_after_per_cluster * m_) {

@@ -7,7 +7,9 @@
 //   - 2-opt on the cluster sequence (exact deltas for asymmetric costs via prefix sums),
 //   - Or-opt of short segments,
 //   - cluster optimisation "CO" (exact shortest cycle through the fixed cluster order, DP),
-// all restricted to k-nearest-cluster candidate lists with don't-look bits.
+// all restricted to k-nearest-cluster candidate lists with don't-look bits. Some perturbations are
+// segment exchanges (local double bridges) instead; acceptance is simulated annealing whose
+// temperature falls with the fraction of the call's budget used.
 //
 // Budget: solve() charges one work unit per edge-cost evaluation (in batches) and polls
 // exhausted() every kPollWorkUnits units; the same seed and work budget give the same tour.
@@ -30,16 +32,23 @@ namespace gatsbi::gtsp {
 struct SolverConfig {
   Capacity capacity;
   std::uint64_t seed = 1;
-  std::int32_t neighbour_clusters = 10;  // candidate list length (k nearest clusters)
+  std::int32_t neighbour_clusters = 12;  // candidate list length (k nearest clusters)
   // Perturbation: between 1 and clamp(removal_fraction * m, 2, max_removal) clusters per iteration.
   double removal_fraction = 0.3;
   std::int32_t max_removal = 60;
-  // Acceptance: a worse tour is accepted with probability exp(-(worse by) / T), T this fraction
-  // of the mean edge of the best tour; 0 accepts only tours that are no worse.
-  double accept_temperature = 0.05;
+  // Acceptance: a worse tour is accepted with probability exp(-(worse by) / T), T starting at this
+  // fraction of the mean edge of the best tour; 0 accepts only tours that are no worse.
+  double accept_temperature = 0.8;
+  // Annealing: the temperature falls geometrically with the fraction of the budget used (work or
+  // time), to this fraction of accept_temperature at the end. 1 (or 0) keeps it constant. A
+  // budget with neither a work limit nor a deadline uses the midpoint (start * sqrt(end)).
+  double accept_temperature_end = 0.01;
   // After this many iterations without a new best (times m), go back to the best tour.
   double reset_after_per_cluster = 0.0;
   bool or_opt = true;  // Or-opt moves of 2- and 3-cluster segments in the local search
+  // Probability that a perturbation is a segment exchange (local double bridge) of two adjacent
+  // segments of 1..max_removal/2 clusters each, instead of a removal and reinsertion.
+  double double_bridge = 0.5;
 };
 
 struct SolveResult {
@@ -88,8 +97,10 @@ class Solver {
     return stop_;
   }
   void poll();
+  double temperature() const;
 
   void buildNeighbours();
+  void selectNeighbours(std::int32_t a);
   void construct();
   double recomputeCost() const;
   void recomputePrefix();
@@ -111,6 +122,7 @@ class Solver {
   bool clusterOptimise();
   void localSearch();
   void perturb();
+  void doubleBridge();
   void push(std::int32_t c);
   void pushAround(std::int32_t p);
   void saveBest();
@@ -168,12 +180,18 @@ class Solver {
   std::vector<std::int32_t> removed_;
   std::vector<std::int32_t> tmp_;
   std::vector<double> cdist_;
+  std::vector<double> row_buf_;  // one instance row, streamed in by load()
 
   // Budget accounting.
   exec::Budget* budget_ = nullptr;
   std::uint64_t work_ = 0;
   std::uint64_t charged_ = 0;
   bool stop_ = false;
+  std::uint64_t start_work_ = 0;
+  std::uint64_t span_work_ = 0;
+  exec::TimeUs start_us_ = 0;
+  exec::TimeUs span_us_ = 0;
+  double progress_ = 0.0;
   std::uint64_t iterations_ = 0;
   std::uint64_t since_best_ = 0;
 };

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 namespace gatsbi::gtsp {
@@ -32,6 +33,34 @@ TEST(GtspInstance, EuclideanCostsFromPointsAndEdgeOverrides) {
   EXPECT_EQ(inst.setCost(a, b, std::nan("")), Status::kInvalidCost);
   EXPECT_EQ(inst.setCost(a, 7, 1.0), Status::kInvalidVertex);
   EXPECT_EQ(inst.clusterCount(), 2);
+}
+
+TEST(GtspInstance, SymmetryCountMatchesAFullScan) {
+  // isSymmetric() is O(1) from a count that setCost() keeps; it must agree with a scan after
+  // any sequence of edits, including ones that restore symmetry, and reset() clears it.
+  Instance inst(cap(12, 4));
+  for (int round = 0; round < 2; ++round) {
+    inst.reset();
+    for (int v = 0; v < 10; ++v) ASSERT_EQ(inst.addVertex(v % 3, Point3{double(v), double(v * v % 7), 0}), Status::kOk);
+    EXPECT_TRUE(inst.isSymmetric());
+    std::uint32_t x = 12345u + static_cast<std::uint32_t>(round);
+    for (int step = 0; step < 400; ++step) {
+      x = x * 1664525u + 1013904223u;
+      const VertexId a = static_cast<VertexId>((x >> 8) % 10), b = static_cast<VertexId>((x >> 16) % 10);
+      const Cost c = (x >> 28) < 2 ? kInfiniteCost : static_cast<double>((x >> 24) % 4);
+      ASSERT_EQ(inst.setCost(a, b, c), Status::kOk);
+      ASSERT_EQ(inst.isSymmetric(), inst.isSymmetricSlow()) << step;
+    }
+    for (VertexId a = 0; a < 10; ++a) {
+      for (VertexId b = 0; b < a; ++b) ASSERT_EQ(inst.setSymmetricCost(a, b, 1.0), Status::kOk);
+    }
+    EXPECT_TRUE(inst.isSymmetric());
+    ASSERT_EQ(inst.addStartVertex(Point3{1, 1, 1}), Status::kOk);
+    EXPECT_TRUE(inst.isSymmetric());
+    ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+    EXPECT_FALSE(inst.isSymmetric());
+    EXPECT_EQ(inst.isSymmetric(), inst.isSymmetricSlow());
+  }
 }
 
 TEST(GtspInstance, StartVertexGetsItsOwnClusterAndOpenPathZeroesReturnEdges) {

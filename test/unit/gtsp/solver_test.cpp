@@ -123,6 +123,32 @@ TEST(GtspSolver, SameSeedAndWorkBudgetGiveTheSameTour) {
   EXPECT_EQ(lib.instance.checkTour(other.solve(budget).tour), Status::kOk);
 }
 
+TEST(GtspSolver, AnnealingScheduleIsPartOfTheWorkBudgetAndOptional) {
+  // The temperature follows the fraction of the work budget used, so a work budget still gives
+  // the same tour bit for bit; a constant temperature (end fraction 1) is a different search
+  // and both stay feasible and no worse than the first tour.
+  Library lib("89pcb442", 512, 128);
+  ASSERT_TRUE(lib.ok);
+  Cost first_cost = kInfiniteCost;
+  std::vector<VertexId> tours[3];
+  const double ends[3] = {0.01, 0.01, 1.0};
+  for (int run = 0; run < 3; ++run) {
+    SolverConfig c = config(512, 128, 3);
+    c.accept_temperature_end = ends[run];
+    Solver solver(c);
+    ASSERT_EQ(solver.load(lib.instance), Status::kOk);
+    exec::Budget zero = exec::Budget::work(0);
+    first_cost = solver.solve(zero).cost;
+    exec::Budget budget = exec::Budget::work(3'000'000);
+    const SolveResult r = solver.solve(budget);
+    ASSERT_EQ(lib.instance.checkTour(r.tour), Status::kOk);
+    EXPECT_LE(r.cost, first_cost);
+    EXPECT_GE(r.cost, lib.best_known);
+    tours[run].assign(r.tour.begin(), r.tour.end());
+  }
+  EXPECT_EQ(tours[0], tours[1]);
+}
+
 TEST(GtspSolver, TimeBudgetIsRespected) {
   Library lib("89pcb442", 512, 128);
   ASSERT_TRUE(lib.ok);
