@@ -25,6 +25,10 @@ function(gatsbi_fuzzer name)
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_libraries(${name} PRIVATE ${F_LIBS})
+    if(NOT TARGET gatsbi_fuzzers)
+      add_custom_target(gatsbi_fuzzers)  # every harness, for `cmake --build --target gatsbi_fuzzers`
+    endif()
+    add_dependencies(gatsbi_fuzzers ${name})
     # toolchain/fuzz reads the seed folders from here.
     string(REPLACE ";" "\n" _seeds "${F_CORPUS}")
     file(WRITE ${PROJECT_BINARY_DIR}/fuzzers/${name}.corpus "${_seeds}\n")
