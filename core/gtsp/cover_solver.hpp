@@ -17,24 +17,25 @@
 #include "core/gtsp/instance.hpp"
 #include "core/gtsp/rng.hpp"
 #include "core/gtsp/solver.hpp"
+#include "core/gtsp/tour_solver.hpp"
 #include "core/gtsp/types.hpp"
 
 namespace gatsbi::gtsp {
 
-class CoverSolver {
+class CoverSolver final : public TourSolver {
  public:
   static constexpr std::uint64_t kPollWorkUnits = 2048;
 
   explicit CoverSolver(const SolverConfig& config);
-  Status load(const Instance& instance);
-  Status warmStart(std::span<const VertexId> tour);
-  Status updateCost(VertexId from, VertexId to, Cost cost);
-  void reseed(std::uint64_t seed) { rng_.reseed(seed); }
-  SolveResult solve(exec::Budget& budget);
+  Status load(const Instance& instance) override;
+  Status warmStart(std::span<const VertexId> tour) override;
+  Status updateCost(VertexId from, VertexId to, Cost cost) override;
+  void reseed(std::uint64_t seed) override { rng_.reseed(seed); }
+  SolveResult solve(exec::Budget& budget) override;
 
-  bool hasTour() const { return has_tour_; }
-  Cost bestCost() const;
-  std::span<const VertexId> bestTour() const { return {best_tour_.data(), has_tour_ ? static_cast<std::size_t>(best_len_) : 0}; }
+  bool hasTour() const override { return has_tour_; }
+  Cost bestCost() const override;
+  std::span<const VertexId> bestTour() const override { return {best_tour_.data(), has_tour_ ? static_cast<std::size_t>(best_len_) : 0}; }
 
  private:
   double d(std::int32_t a, std::int32_t b) const { return d_[static_cast<std::size_t>(a) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(b)]; }

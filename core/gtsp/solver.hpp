@@ -25,6 +25,7 @@
 #include "core/exec/budget.hpp"
 #include "core/gtsp/instance.hpp"
 #include "core/gtsp/rng.hpp"
+#include "core/gtsp/tour_solver.hpp"
 #include "core/gtsp/types.hpp"
 
 namespace gatsbi::gtsp {
@@ -60,7 +61,7 @@ struct SolveResult {
   bool improved = false;                 // this call found a better tour than it started with
 };
 
-class Solver {
+class Solver final : public TourSolver {
  public:
   static constexpr std::uint64_t kPollWorkUnits = 2048;
 
@@ -68,21 +69,21 @@ class Solver {
 
   // Copies the instance (which must stay unchanged or be mirrored with updateCost() while this
   // solver uses it) and forgets any previous tour. Fails with the instance's validate() reason.
-  Status load(const Instance& instance);
+  Status load(const Instance& instance) override;
   // Uses a feasible tour (instance vertex ids, any rotation) as the current and best tour: no
   // later result is worse than it.
-  Status warmStart(std::span<const VertexId> tour);
+  Status warmStart(std::span<const VertexId> tour) override;
   // Mirrors Instance::setCost() for the loaded instance (lazy edge evaluation); the best tour
   // keeps its order and is re-costed.
-  Status updateCost(VertexId from, VertexId to, Cost cost);
-  void reseed(std::uint64_t seed) { rng_.reseed(seed); }
+  Status updateCost(VertexId from, VertexId to, Cost cost) override;
+  void reseed(std::uint64_t seed) override { rng_.reseed(seed); }
 
   // Improves the tour until the budget is exhausted; builds the first tour if there is none.
-  SolveResult solve(exec::Budget& budget);
+  SolveResult solve(exec::Budget& budget) override;
 
-  bool hasTour() const { return has_tour_; }
-  Cost bestCost() const;
-  std::span<const VertexId> bestTour() const { return {best_tour_.data(), has_tour_ ? static_cast<std::size_t>(m_) : 0}; }
+  bool hasTour() const override { return has_tour_; }
+  Cost bestCost() const override;
+  std::span<const VertexId> bestTour() const override { return {best_tour_.data(), has_tour_ ? static_cast<std::size_t>(m_) : 0}; }
 
  private:
   double d(std::int32_t a, std::int32_t b) const { return d_[static_cast<std::size_t>(a) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(b)]; }

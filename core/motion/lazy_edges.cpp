@@ -45,14 +45,14 @@ bool LazyEdgeEvaluator::wasEvaluated(gtsp::VertexId from, gtsp::VertexId to) con
   return false;
 }
 
-gtsp::SolveResult LazyEdgeEvaluator::resolve(gtsp::Solver& solver, exec::Budget& budget) {
+gtsp::SolveResult LazyEdgeEvaluator::resolve(gtsp::TourSolver& solver, exec::Budget& budget) {
   exec::Budget child = childBudget(budget, clock_, config_.resolve_time_fraction, config_.resolve_work_units);
   gtsp::SolveResult r = solver.solve(child);
   budget.charge(child.workUsed());
   return r;
 }
 
-LazyResult LazyEdgeEvaluator::run(gtsp::Instance& instance, gtsp::Solver& solver, LegPlanner& planner,
+LazyResult LazyEdgeEvaluator::run(gtsp::Instance& instance, gtsp::TourSolver& solver, LegPlanner& planner,
                                   exec::Budget& budget) {
   log_count_ = 0;
   evaluated_count_ = 0;

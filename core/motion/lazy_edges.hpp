@@ -88,7 +88,7 @@ class LazyEdgeEvaluator {
   explicit LazyEdgeEvaluator(const LazyConfig& config, const exec::Clock* clock = nullptr);
 
   // Edges evaluated by an earlier run() are not remembered: the instance may have been rebuilt.
-  LazyResult run(gtsp::Instance& instance, gtsp::Solver& solver, LegPlanner& planner, exec::Budget& budget);
+  LazyResult run(gtsp::Instance& instance, gtsp::TourSolver& solver, LegPlanner& planner, exec::Budget& budget);
 
  private:
   struct Evaluated {
@@ -96,7 +96,7 @@ class LazyEdgeEvaluator {
     gtsp::VertexId to;
   };
   bool wasEvaluated(gtsp::VertexId from, gtsp::VertexId to) const;
-  gtsp::SolveResult resolve(gtsp::Solver& solver, exec::Budget& budget);
+  gtsp::SolveResult resolve(gtsp::TourSolver& solver, exec::Budget& budget);
 
   LazyConfig config_;
   const exec::Clock* clock_;
