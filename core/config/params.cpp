@@ -138,6 +138,12 @@ constexpr std::array kSchema{
              "Candidate viewpoints kept per exposed face (the GTSP cluster size cap)."),
     intParam(GATSBI_PARAM(planner, seed), "", 1, 0, kMaxSeed,
              "Seed of the planners' random generators."),
+    floatParam(GATSBI_PARAM(planner, horizon_m), "m", 0.0, 0.0, 1000.0,
+               "Receding horizon: plan only BN voxels within this half-size box of the vehicle (0: all)."),
+    intParam(GATSBI_PARAM(planner, max_voxels), "", 4096, 16, 65536,
+             "Most BN voxels one planning iteration takes (capacity; the rest waits for the next)."),
+    intParam(GATSBI_PARAM(planner, max_gtsp_vertices), "", 3000, 16, 20000,
+             "Capacity of the GTSP instance (vertices); memory grows with its square."),
     // [vehicle]
     floatParam(GATSBI_PARAM(vehicle, radius_m), "m", 0.6, 0.05, 5.0,
                "Radius of a sphere that encloses the airframe with its propellers."),
@@ -159,6 +165,22 @@ constexpr std::array kSchema{
                "A test-mission waypoint counts as reached within this distance of the vehicle."),
     floatParam(GATSBI_PARAM(mission, hold_s), "s", 1.0, 0.0, 60.0,
                "Time the vehicle holds at each reached test-mission waypoint before the next."),
+    enumParam(GATSBI_PARAM(mission, planner), "gatsbi",
+              "Inspection planner when mission.waypoints is empty: gatsbi (the paper's loop) or frontier (baseline)."),
+    floatParam(GATSBI_PARAM(mission, capture_tolerance_m), "m", 0.15, 0.01, 2.0,
+               "A picture is taken once the vehicle is this close to its viewpoint."),
+    floatParam(GATSBI_PARAM(mission, capture_yaw_tolerance_deg), "deg", 2.0, 0.1, 30.0,
+               "... and its heading this close to the viewpoint's yaw."),
+    floatParam(GATSBI_PARAM(mission, capture_settle_s), "s", 0.3, 0.0, 10.0,
+               "Time the vehicle holds at a viewpoint (gimbal and attitude settle) before the picture."),
+    floatParam(GATSBI_PARAM(mission, geofence_radius_m), "m", 100.0, 5.0, 5000.0,
+               "The vehicle stays within this horizontal distance of home (planning bounds)."),
+    floatParam(GATSBI_PARAM(mission, geofence_max_altitude_m), "m", 50.0, 2.0, 500.0,
+               "... and below this height above home."),
+    floatParam(GATSBI_PARAM(mission, max_duration_s), "s", 3600.0, 10.0, 86400.0,
+               "Inspection time limit from take-off: then the mission returns home with what it has."),
+    floatParam(GATSBI_PARAM(mission, link_loss_hold_s), "s", 5.0, 0.0, 600.0,
+               "After the autopilot link comes back from a loss: hold this long, then return home."),
     // [sitl]
     textParam(GATSBI_PARAM(sitl, scene), TextFormat::kNonEmpty, "arch_bridge",
               "Built-in scene name or mesh file of the simulated world."),
@@ -247,5 +269,6 @@ std::string_view toString(ReturnMode v) { return nameOf(v, kReturnModeNames); }
 std::string_view toString(Autopilot v) { return nameOf(v, kAutopilotNames); }
 std::string_view toString(CameraTrigger v) { return nameOf(v, kCameraTriggerNames); }
 std::string_view toString(CameraMount v) { return nameOf(v, kCameraMountNames); }
+std::string_view toString(MissionPlanner v) { return nameOf(v, kMissionPlannerNames); }
 
 }  // namespace gatsbi::config

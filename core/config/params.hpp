@@ -34,11 +34,15 @@ inline constexpr std::array<std::string_view, 2> kCameraTriggerNames{"image_star
 enum class CameraMount : std::uint8_t { kForward, kGimbal, kUp, kDown };
 inline constexpr std::array<std::string_view, 4> kCameraMountNames{"forward", "gimbal", "up", "down"};
 
+enum class MissionPlanner : std::uint8_t { kGatsbi, kFrontier };
+inline constexpr std::array<std::string_view, 2> kMissionPlannerNames{"gatsbi", "frontier"};
+
 // The spelling of an enumerator as written in the configuration file.
 std::string_view toString(ReturnMode v);
 std::string_view toString(Autopilot v);
 std::string_view toString(CameraTrigger v);
 std::string_view toString(CameraMount v);
+std::string_view toString(MissionPlanner v);
 
 // Capacities of list parameters.
 inline constexpr std::size_t kMaxWaypoints = 256;
@@ -121,6 +125,9 @@ struct Params {
     std::uint32_t rrt_budget_ms = 0;
     std::uint32_t max_viewpoints_per_face = 0;
     std::uint64_t seed = 0;
+    double horizon_m = 0.0;
+    std::uint32_t max_voxels = 0;
+    std::uint32_t max_gtsp_vertices = 0;
     bool operator==(const Planner&) const = default;
   } planner;
 
@@ -138,6 +145,14 @@ struct Params {
     bool home_return = false;
     double waypoint_tolerance_m = 0.0;
     double hold_s = 0.0;
+    MissionPlanner planner = MissionPlanner::kGatsbi;
+    double capture_tolerance_m = 0.0;
+    double capture_yaw_tolerance_deg = 0.0;
+    double capture_settle_s = 0.0;
+    double geofence_radius_m = 0.0;
+    double geofence_max_altitude_m = 0.0;
+    double max_duration_s = 0.0;
+    double link_loss_hold_s = 0.0;
     bool operator==(const Mission&) const = default;
   } mission;
 

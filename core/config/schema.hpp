@@ -124,6 +124,10 @@ template <>
 struct EnumNames<CameraMount> {
   static constexpr std::span<const std::string_view> kNames{kCameraMountNames};
 };
+template <>
+struct EnumNames<MissionPlanner> {
+  static constexpr std::span<const std::string_view> kNames{kMissionPlannerNames};
+};
 
 namespace detail {
 

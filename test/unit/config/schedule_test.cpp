@@ -57,13 +57,15 @@ TEST(LoadSchedule, ShippedScheduleIsValidAndFitsTheFrame) {
     ASSERT_TRUE(c.ok()) << formatProblems(config, c.problems);
     EXPECT_THAT(checkScheduleAgainstParams(c.params, s.tasks), IsEmpty()) << config;
     // The scheduler owns this check; here it guards the shipped numbers: every rate divides the
-    // base rate, and the worst frame (all tasks due) fits the frame less its margin.
+    // base rate, the worst frame (all fixed tasks due) fits the frame less its margin, and each
+    // anytime task's cap (it gets what the fixed tasks leave) fits that usable frame.
     const std::uint64_t frame_us = 1000000u / c.params.exec.base_rate_hz;
     const std::uint64_t usable_us = frame_us * (100u - c.params.exec.frame_margin_pct) / 100u;
     std::uint64_t worst_us = 0;
     for (const TaskEntry& t : s.tasks) {
       EXPECT_EQ(c.params.exec.base_rate_hz % t.rate_hz, 0u) << t.name;
-      worst_us += t.budget_us;
+      if (t.kind == TaskKind::kFixed) worst_us += t.budget_us;
+      else EXPECT_LE(t.budget_us, usable_us) << t.name;
     }
     EXPECT_LE(worst_us, usable_us) << config;
   }
