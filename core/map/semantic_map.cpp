@@ -658,8 +658,10 @@ void SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
       v += miss_log_;
       if (v < clamp_min_log_) v = clamp_min_log_;
     }
-    // Confidently free: forget the role so that free space prunes into large blocks.
-    if (v <= clamp_min_log_) s = 0;
+    // Confidently free: forget the role so that free space prunes into large blocks, except
+    // what was inspected: a surface voxel that flickers (a thin surface crossing it lets some rays
+    // through) must not come back uninspected when it is hit again.
+    if (v <= clamp_min_log_ && (s & SemanticNode::kFaceMask) == 0) s = 0;
   }
   node->setLogOdds(v);
   node->setSemantic(s);
