@@ -17,15 +17,27 @@ vlp16::RigidTransform lidarMountInBody() {
   return m;
 }
 
+template <class T>
+void PoseHistory::Timeline<T>::push(exec::TimeUs t_us, const T& value) {
+  last_time_us = t_us;
+  ring[head] = {t_us, value};
+  head = (head + 1) % kCapacity;
+  if (count < kCapacity) ++count;
+}
+
 void PoseHistory::sample(const mavlink::VehicleState& v) {
-  if (!v.position_valid || v.position_time_us == last_time_us_) return;
-  last_time_us_ = v.position_time_us;
-  Sample& s = ring_[head_];
-  s.t_us = v.position_time_us;
-  s.pos = {v.pos_enu_m.x, v.pos_enu_m.y, v.pos_enu_m.z};
-  s.yaw = v.yaw_valid ? v.yaw_enu_rad : 0.0;
-  head_ = (head_ + 1) % kCapacity;
-  if (count_ < kCapacity) ++count_;
+  const bool new_position = v.position_valid && v.position_time_us != positions_.last_time_us;
+  if (new_position) positions_.push(v.position_time_us, {v.pos_enu_m.x, v.pos_enu_m.y, v.pos_enu_m.z});
+  if (v.attitude_valid) {
+    if (v.attitude_time_us == attitudes_.last_time_us) return;
+    const auto& q = v.enu_from_flu;
+    Eigen::Quaterniond r(q.w, q.x, q.y, q.z);
+    if (!(r.norm() > 0.5) || !std::isfinite(r.norm())) return;  // the link checks; be safe
+    attitudes_.push(v.attitude_time_us, r.normalized());
+  } else if (new_position) {
+    const double yaw = v.yaw_valid ? v.yaw_enu_rad : 0.0;
+    attitudes_.push(v.position_time_us, Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())));
+  }
 }
 
 void PoseHistory::observeScanEnd(double sensor_end_us, exec::TimeUs now_us) {
@@ -38,48 +50,92 @@ void PoseHistory::observeScanEnd(double sensor_end_us, exec::TimeUs now_us) {
   }
 }
 
-bool PoseHistory::sensorPoseAt(double sensor_time_us, vlp16::RigidTransform& sensor_to_world) const {
-  if (!have_offset_ || count_ == 0) return false;
-  const double t = sensor_time_us + offset_us_;
-  const Sample& first = at(0);
-  const Sample& last = at(count_ - 1);
-  Eigen::Vector3d pos;
-  double yaw;
+namespace {
+// The bracketing pair of samples around t (lo, lo + 1) by binary search; t strictly inside.
+template <class TL>
+std::size_t bracket(const TL& tl, double t) {
+  std::size_t lo = 0, hi = tl.count - 1;
+  while (hi - lo > 1) {
+    const std::size_t mid = (lo + hi) / 2;
+    if (static_cast<double>(tl.at(mid).t_us) <= t) lo = mid; else hi = mid;
+  }
+  return lo;
+}
+}  // namespace
+
+bool PoseHistory::positionAt(const Timeline<Eigen::Vector3d>& tl, double t, Eigen::Vector3d& out) {
+  if (tl.count == 0) return false;
+  const auto& first = tl.at(0);
+  const auto& last = tl.at(tl.count - 1);
   if (t <= static_cast<double>(first.t_us)) {
     if (static_cast<double>(first.t_us) - t > kMaxExtrapolationUs) return false;
-    pos = first.pos;
-    yaw = first.yaw;
-  } else if (t >= static_cast<double>(last.t_us)) {
+    out = first.value;
+    return true;
+  }
+  if (t >= static_cast<double>(last.t_us)) {
     const double ahead = t - static_cast<double>(last.t_us);
     if (ahead > kMaxExtrapolationUs) return false;
-    pos = last.pos;
-    yaw = last.yaw;
-    if (count_ >= 2) {  // constant velocity from the last two samples
-      const Sample& prev = at(count_ - 2);
+    out = last.value;
+    if (tl.count >= 2) {  // constant velocity from the last two samples
+      const auto& prev = tl.at(tl.count - 2);
+      const double dt = static_cast<double>(last.t_us - prev.t_us);
+      if (dt > 0) out += (last.value - prev.value) * (ahead / dt);
+    }
+    return true;
+  }
+  const std::size_t lo = bracket(tl, t);
+  const auto& a = tl.at(lo);
+  const auto& b = tl.at(lo + 1);
+  const double span = static_cast<double>(b.t_us - a.t_us);
+  const double f = span > 0 ? (t - static_cast<double>(a.t_us)) / span : 0.0;
+  out = a.value + (b.value - a.value) * f;
+  return true;
+}
+
+bool PoseHistory::attitudeAt(const Timeline<Eigen::Quaterniond>& tl, double t, Eigen::Quaterniond& out) {
+  if (tl.count == 0) return false;
+  const auto& first = tl.at(0);
+  const auto& last = tl.at(tl.count - 1);
+  if (t <= static_cast<double>(first.t_us)) {
+    if (static_cast<double>(first.t_us) - t > kMaxExtrapolationUs) return false;
+    out = first.value;
+    return true;
+  }
+  if (t >= static_cast<double>(last.t_us)) {
+    const double ahead = t - static_cast<double>(last.t_us);
+    if (ahead > kMaxExtrapolationUs) return false;
+    out = last.value;
+    if (tl.count >= 2) {  // constant angular rate from the last two samples
+      const auto& prev = tl.at(tl.count - 2);
       const double dt = static_cast<double>(last.t_us - prev.t_us);
       if (dt > 0) {
-        pos += (last.pos - prev.pos) * (ahead / dt);
-        double dyaw = std::remainder(last.yaw - prev.yaw, 2 * M_PI);
-        yaw += dyaw * (ahead / dt);
+        // World-frame increment prev → last, the short way round, scaled by ahead / dt.
+        Eigen::Quaterniond delta = last.value * prev.value.conjugate();
+        if (delta.w() < 0) delta.coeffs() = -delta.coeffs();
+        const Eigen::AngleAxisd step(delta.normalized());
+        out = (Eigen::Quaterniond(Eigen::AngleAxisd(step.angle() * (ahead / dt), step.axis())) * last.value).normalized();
       }
     }
-  } else {
-    // Binary search for the bracketing pair.
-    std::size_t lo = 0, hi = count_ - 1;
-    while (hi - lo > 1) {
-      const std::size_t mid = (lo + hi) / 2;
-      if (static_cast<double>(at(mid).t_us) <= t) lo = mid; else hi = mid;
-    }
-    const Sample& a = at(lo);
-    const Sample& b = at(hi);
-    const double span = static_cast<double>(b.t_us - a.t_us);
-    const double f = span > 0 ? (t - static_cast<double>(a.t_us)) / span : 0.0;
-    pos = a.pos + (b.pos - a.pos) * f;
-    yaw = a.yaw + std::remainder(b.yaw - a.yaw, 2 * M_PI) * f;
+    return true;
   }
+  const std::size_t lo = bracket(tl, t);
+  const auto& a = tl.at(lo);
+  const auto& b = tl.at(lo + 1);
+  const double span = static_cast<double>(b.t_us - a.t_us);
+  const double f = span > 0 ? (t - static_cast<double>(a.t_us)) / span : 0.0;
+  out = a.value.slerp(f, b.value);  // Eigen's slerp takes the short way round
+  return true;
+}
+
+bool PoseHistory::sensorPoseAt(double sensor_time_us, vlp16::RigidTransform& sensor_to_world) const {
+  if (!have_offset_) return false;
+  const double t = sensor_time_us + offset_us_;
+  Eigen::Vector3d pos;
+  Eigen::Quaterniond rot;
+  if (!positionAt(positions_, t, pos) || !attitudeAt(attitudes_, t, rot)) return false;
   vlp16::RigidTransform body;
-  const double c = std::cos(yaw), s = std::sin(yaw);
-  body.rotation = {c, -s, 0, s, c, 0, 0, 0, 1};
+  const Eigen::Matrix3d r = rot.toRotationMatrix();
+  body.rotation = {r(0, 0), r(0, 1), r(0, 2), r(1, 0), r(1, 1), r(1, 2), r(2, 0), r(2, 1), r(2, 2)};  // row-major
   body.translation_m = {pos.x(), pos.y(), pos.z()};
   sensor_to_world = mount_.then(body);
   return true;

@@ -14,9 +14,14 @@
 // core/map's options (map.ground_height_m; everything else obstacle). SITL hands a PointLabels
 // that looks the emulator's labels up by firing time (tools/sitl/runner/labels.hpp).
 //
-// Attitude: the link keeps position and yaw only (drivers/mavlink VehicleState), so the sensor pose
-// is position + yaw; roll and pitch are taken as zero (a multirotor at ≤ 1 m/s² tilts < 6°). Listed
-// as a known limitation in tools/sitl/runner/README.md.
+// Attitude: the sensor pose uses the vehicle's full attitude (VehicleState::enu_from_flu, from
+// ATTITUDE / ODOMETRY, converted to ENU by the link). Position and attitude are kept on their own
+// timelines (position_time_us, attitude_time_us): the autopilot streams them as different messages
+// at different phases, and pairing a fresh position with the attitude of an older message would
+// lag the attitude by up to a stream period (1.6 rad/s × 33 ms ≈ 3° of yaw). Each is interpolated
+// (linearly / by slerp) or extrapolated (last two samples' velocity / angular rate) on its own.
+// Before any attitude arrived, a yaw-only rotation (yaw_enu_rad, else identity) is recorded at the
+// position's time instead.
 //
 // Sensor time vs our clock: the VLP-16 stamps µs past the hour (its own clock, PPS-synchronised in
 // flight). The offset to our clock is estimated as the smallest (clock at receipt − scan end time)
@@ -32,6 +37,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/exec/clock.hpp"
 #include "core/exec/scheduler.hpp"
@@ -61,7 +67,7 @@ class PointLabels {
 // Recent vehicle poses (our clock) → sensor poses in the world frame at sensor times.
 class PoseHistory final : public vlp16::PoseSource {
  public:
-  static constexpr std::size_t kCapacity = 256;      // 8.5 s of 30 Hz odometry
+  static constexpr std::size_t kCapacity = 256;      // per timeline: ≥ 5 s of 30 Hz ODOMETRY + 20 Hz ATTITUDE
   static constexpr double kMaxExtrapolationUs = 150'000;
 
   explicit PoseHistory(const vlp16::RigidTransform& mount) : mount_(mount) {}
@@ -72,21 +78,31 @@ class PoseHistory final : public vlp16::PoseSource {
   bool sensorPoseAt(double sensor_time_us, vlp16::RigidTransform& sensor_to_world) const override;
   bool haveOffset() const { return have_offset_; }
   double offsetUs() const { return offset_us_; }
-  std::size_t size() const { return count_; }
+  std::size_t size() const { return positions_.count; }
+  std::size_t attitudeSamples() const { return attitudes_.count; }
 
  private:
-  struct Sample {
-    exec::TimeUs t_us = 0;
-    Eigen::Vector3d pos = Eigen::Vector3d::Zero();
-    double yaw = 0;
+  // A fixed-capacity ring of (time, value) samples, oldest first through at().
+  template <class T>
+  struct Timeline {
+    struct Sample {
+      exec::TimeUs t_us = 0;
+      T value{};
+    };
+    std::array<Sample, kCapacity> ring{};
+    std::size_t head = 0;  // next write
+    std::size_t count = 0;
+    exec::TimeUs last_time_us = -1;
+    void push(exec::TimeUs t_us, const T& value);
+    const Sample& at(std::size_t i) const { return ring[(head + kCapacity - count + i) % kCapacity]; }
   };
-  const Sample& at(std::size_t i) const { return ring_[(head_ + kCapacity - count_ + i) % kCapacity]; }
+  // The value at our clock t_us; false when t is more than kMaxExtrapolationUs outside the samples.
+  static bool positionAt(const Timeline<Eigen::Vector3d>& tl, double t_us, Eigen::Vector3d& out);
+  static bool attitudeAt(const Timeline<Eigen::Quaterniond>& tl, double t_us, Eigen::Quaterniond& out);
 
   vlp16::RigidTransform mount_;
-  std::array<Sample, kCapacity> ring_{};
-  std::size_t head_ = 0;  // next write
-  std::size_t count_ = 0;
-  exec::TimeUs last_time_us_ = -1;
+  Timeline<Eigen::Vector3d> positions_{};
+  Timeline<Eigen::Quaterniond> attitudes_{};  // ENU from body FLU, unit
   bool have_offset_ = false;
   double offset_us_ = 0;  // clock = sensor + offset
 };

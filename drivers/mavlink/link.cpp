@@ -1,13 +1,16 @@
 #include "drivers/mavlink/link.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numbers>
 
 namespace gatsbi::mavlink {
 namespace {
 
 constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
 VerifierConfig verifierConfig(const LinkConfig& c) {
   VerifierConfig v;
@@ -48,6 +51,39 @@ ModeRequest modeRequest(AutopilotKind autopilot, FlightMode mode) {
 }
 
 }  // namespace
+
+// ENU-from-FLU = (ENU-from-NED) · (NED-from-FRD) · (FRD-from-FLU). ENU-from-NED is a half turn
+// about (1, 1, 0)/√2, quaternion (0, s, s, 0); FRD-from-FLU a half turn about x, (0, 1, 0, 0);
+// s = 1/√2. Multiplied out (and negated, the same rotation): s · (w + z, x + y, x − y, w − z).
+QuaternionEnu enuFromFluQuaternion(const QuaternionNed& q) {
+  const double s = std::numbers::sqrt2 / 2.0;
+  return {s * (q.w + q.z), s * (q.x + q.y), s * (q.x - q.y), s * (q.w - q.z)};
+}
+
+QuaternionEnu quaternionFromEuler(const EulerEnu& e) {
+  const double cr = std::cos(e.roll_rad / 2), sr = std::sin(e.roll_rad / 2);
+  const double cp = std::cos(e.pitch_rad / 2), sp = std::sin(e.pitch_rad / 2);
+  const double cy = std::cos(e.yaw_rad / 2), sy = std::sin(e.yaw_rad / 2);
+  return {cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+          cr * cp * sy - sr * sp * cy};
+}
+
+QuaternionEnu enuFromFluEulerNed(double roll_ned_rad, double pitch_ned_rad, double yaw_ned_rad) {
+  // R_ned_frd = Rz(ψ)·Ry(θ)·Rx(φ) becomes R_enu_flu = Rz(π/2 − ψ)·Ry(−θ)·Rx(φ): conjugating by the
+  // half turn about x flips the signs of the y and z rotations.
+  return quaternionFromEuler({roll_ned_rad, -pitch_ned_rad, yawEnuFromNed(yaw_ned_rad)});
+}
+
+EulerEnu eulerFromQuaternion(const QuaternionEnu& q_in) {
+  const double n = std::sqrt(q_in.w * q_in.w + q_in.x * q_in.x + q_in.y * q_in.y + q_in.z * q_in.z);
+  if (!(n > 0.0) || !std::isfinite(n)) return {};
+  const double w = q_in.w / n, x = q_in.x / n, y = q_in.y / n, z = q_in.z / n;
+  EulerEnu e;
+  e.roll_rad = std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+  e.pitch_rad = std::asin(std::clamp(2.0 * (w * y - z * x), -1.0, 1.0));
+  e.yaw_rad = std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+  return e;
+}
 
 std::string_view toString(FlightMode mode) {
   switch (mode) {
@@ -95,6 +131,7 @@ std::string_view commandName(std::uint16_t command) {
     case mav::kCmdComponentArmDisarm: return "arm_disarm";
     case mav::kCmdSetMessageInterval: return "set_message_interval";
     case mav::kCmdImageStartCapture: return "image_start_capture";
+    case mav::kCmdDoGimbalManagerPitchyaw: return "gimbal_manager_pitchyaw";
     default: return "command";
   }
 }
@@ -367,7 +404,18 @@ void AutopilotLink::handleOdometry(const Frame& frame) {
   if (q_ok) {
     vehicle_.yaw_enu_rad = yawEnuFromNed(yawNedFromQuaternion(q));
     vehicle_.yaw_valid = true;
+    const QuaternionNed unit{q.w / norm, q.x / norm, q.y / norm, q.z / norm};
+    setAttitude(enuFromFluQuaternion(unit));
   }
+}
+
+void AutopilotLink::setAttitude(const QuaternionEnu& enu_from_flu) {
+  const EulerEnu e = eulerFromQuaternion(enu_from_flu);
+  vehicle_.enu_from_flu = enu_from_flu;
+  vehicle_.roll_enu_rad = e.roll_rad;
+  vehicle_.pitch_enu_rad = e.pitch_rad;
+  vehicle_.attitude_valid = true;
+  vehicle_.attitude_time_us = now_us_;
 }
 
 void AutopilotLink::handleAttitude(const Frame& frame) {
@@ -378,6 +426,9 @@ void AutopilotLink::handleAttitude(const Frame& frame) {
   if (!std::isfinite(m.yaw_rad)) return;
   vehicle_.yaw_enu_rad = yawEnuFromNed(m.yaw_rad);
   vehicle_.yaw_valid = true;
+  if (std::isfinite(m.roll_rad) && std::isfinite(m.pitch_rad)) {
+    setAttitude(enuFromFluEulerNed(m.roll_rad, m.pitch_rad, m.yaw_rad));
+  }
 }
 
 void AutopilotLink::handleExtendedSysState(const Frame& frame) {
@@ -602,6 +653,25 @@ CommandTicket AutopilotLink::triggerCamera() {
     t = sendCommand(mav::kCmdDoDigicamControl, p);
   }
   if (t != kNoTicket) ++counters_.camera_triggers;
+  return t;
+}
+
+CommandTicket AutopilotLink::pointGimbal(double pitch_rad, double yaw_body_rad) {
+  if (!std::isfinite(pitch_rad) || !std::isfinite(yaw_body_rad)) {
+    ++counters_.gimbal_invalid_argument;
+    last_refusal_ = CommandRefusal::kInvalidArgument;
+    return kNoTicket;
+  }
+  std::array<float, 7> p{};
+  p[0] = static_cast<float>(pitch_rad * kDegPerRad);               // deg, positive up
+  p[1] = static_cast<float>(0.0 - wrapPi(yaw_body_rad) * kDegPerRad);  // deg, positive right (0, not −0)
+  p[2] = kNan;  // pitch rate: unset
+  p[3] = kNan;  // yaw rate: unset
+  p[4] = static_cast<float>(mav::kGimbalManagerFlagsFollow);
+  p[5] = 0;  // reserved
+  p[6] = 0;  // gimbal device id: all gimbal devices of the manager
+  const CommandTicket t = sendCommand(mav::kCmdDoGimbalManagerPitchyaw, p);
+  if (t != kNoTicket) ++counters_.gimbal_commands;
   return t;
 }
 

@@ -6,7 +6,8 @@
 // What it does, each poll():
 //  - reads what the stream holds (bounded), parses, verifies signatures when signing is on and
 //    dispatches: autopilot HEARTBEAT (link health, armed flag, flight mode), LOCAL_POSITION_NED and
-//    ODOMETRY (pose and velocity, converted to ENU here: see frames.hpp), ATTITUDE,
+//    ODOMETRY (pose, attitude and velocity, converted to ENU here: see frames.hpp and
+//    enuFromFluQuaternion() below), ATTITUDE (full attitude, converted to ENU),
 //    EXTENDED_SYS_STATE (landed state), HOME_POSITION, COMMAND_ACK, STATUSTEXT, and COMMAND_LONG
 //    addressed to us (answered MAV_RESULT_UNSUPPORTED; unsigned ones are rejected and counted when
 //    signing is required);
@@ -61,7 +62,11 @@ inline constexpr std::uint16_t kCmdDoSetMode = 176;
 inline constexpr std::uint16_t kCmdDoDigicamControl = 203;
 inline constexpr std::uint16_t kCmdComponentArmDisarm = 400;
 inline constexpr std::uint16_t kCmdSetMessageInterval = 511;
+inline constexpr std::uint16_t kCmdDoGimbalManagerPitchyaw = 1000;
 inline constexpr std::uint16_t kCmdImageStartCapture = 2000;
+// GIMBAL_MANAGER_FLAGS: none set = pitch and yaw relative to the vehicle (follow), not locked to
+// the horizon / north.
+inline constexpr std::uint32_t kGimbalManagerFlagsFollow = 0;
 inline constexpr std::uint8_t kResultAccepted = 0;
 inline constexpr std::uint8_t kResultTemporarilyRejected = 1;
 inline constexpr std::uint8_t kResultDenied = 2;
@@ -149,6 +154,34 @@ struct LinkConfig {
   std::uint64_t unix_time_at_clock_zero_us = 0;
 };
 
+// A unit quaternion (w, x, y, z) rotating body FLU (x forward, y left, z up) into local ENU: the
+// ENU twin of QuaternionNed (body FRD into local NED).
+struct QuaternionEnu {
+  double w = 1.0;
+  double x = 0.0;
+  double y = 0.0;
+  double z = 0.0;
+};
+
+// Z-Y-X (yaw, pitch, roll) angles of an ENU-from-FLU rotation: R = Rz(yaw) · Ry(pitch) · Rx(roll).
+// yaw counter-clockwise from east; pitch about the body's left axis, positive nose DOWN; roll about
+// the forward axis, positive right side down. (Compared with MAVLink's NED/FRD angles: roll is the
+// same, pitch has the opposite sign, yaw_enu = π/2 − yaw_ned.)
+struct EulerEnu {
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
+  double yaw_rad = 0.0;
+};
+
+// NED-from-FRD (ODOMETRY.q, ATTITUDE_QUATERNION) → ENU-from-FLU. q need not be normalised (the
+// result has q's norm); q and −q give the same rotation.
+QuaternionEnu enuFromFluQuaternion(const QuaternionNed& ned_from_frd);
+// ATTITUDE's NED/FRD Euler angles (MAVLink: roll right-down, pitch nose-up, yaw clockwise from
+// north) → ENU-from-FLU.
+QuaternionEnu enuFromFluEulerNed(double roll_ned_rad, double pitch_ned_rad, double yaw_ned_rad);
+EulerEnu eulerFromQuaternion(const QuaternionEnu& q);
+QuaternionEnu quaternionFromEuler(const EulerEnu& e);
+
 // What the vehicle is doing, in ENU (converted from NED here).
 struct VehicleState {
   bool position_valid = false;
@@ -157,6 +190,13 @@ struct VehicleState {
   Vec3 vel_enu_m_s{};
   bool yaw_valid = false;
   double yaw_enu_rad = 0.0;
+  // Full attitude, from ATTITUDE or ODOMETRY (whichever came last), body FLU → ENU.
+  // roll_enu_rad / pitch_enu_rad / yaw_enu_rad are its EulerEnu angles (see above).
+  bool attitude_valid = false;
+  exec::TimeUs attitude_time_us = 0;  // our clock, when the last attitude arrived
+  QuaternionEnu enu_from_flu{};
+  double roll_enu_rad = 0.0;
+  double pitch_enu_rad = 0.0;
   bool armed = false;
   FlightMode mode = FlightMode::kUnknown;
   std::uint32_t custom_mode = 0;
@@ -186,7 +226,7 @@ struct CommandOutcome {
 };
 
 // Why a command was not queued.
-enum class CommandRefusal : std::uint8_t { kNone, kQueueFull, kNotStreaming, kUnsupportedMode };
+enum class CommandRefusal : std::uint8_t { kNone, kQueueFull, kNotStreaming, kUnsupportedMode, kInvalidArgument };
 
 struct LinkCounters {
   std::uint64_t polls = 0;
@@ -233,6 +273,8 @@ struct LinkCounters {
   std::uint64_t status_texts = 0;
   std::uint64_t mode_changes = 0;
   std::uint64_t camera_triggers = 0;
+  std::uint64_t gimbal_commands = 0;          // pointGimbal() commands queued
+  std::uint64_t gimbal_invalid_argument = 0;  // pointGimbal() refused: non-finite angle
 };
 
 enum class LinkEventType : std::uint8_t {
@@ -303,6 +345,13 @@ class AutopilotLink final : private FrameSink {
   CommandTicket land();
   CommandTicket returnToLaunch();
   CommandTicket triggerCamera();
+  // Points the camera gimbal: MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW (1000) to the autopilot's gimbal
+  // manager, all gimbal devices (param7 0), angles relative to the vehicle (flags 0).
+  // pitch_rad: elevation of the camera axis, positive UP (−π/2: straight down); yaw_body_rad:
+  // counter-clockwise seen from above (ENU sense; MAVLink's param2 is positive to the right, so
+  // it is sent negated). Angle rates are NaN (the gimbal's own). Non-finite angles are refused
+  // (kInvalidArgument, counted); the range is the gimbal's to check (it answers DENIED).
+  CommandTicket pointGimbal(double pitch_rad, double yaw_body_rad = 0.0);
   CommandTicket sendCommand(std::uint16_t command, const std::array<float, 7>& params,
                             std::uint8_t target_component = 0);  // 0: the autopilot's
   CommandRefusal lastRefusal() const { return last_refusal_; }
@@ -336,6 +385,7 @@ class AutopilotLink final : private FrameSink {
   void handleLocalPosition(const Frame& frame);
   void handleOdometry(const Frame& frame);
   void handleAttitude(const Frame& frame);
+  void setAttitude(const QuaternionEnu& enu_from_flu);
   void handleExtendedSysState(const Frame& frame);
   void handleHomePosition(const Frame& frame);
   void handleStatusText(const Frame& frame);

@@ -568,6 +568,181 @@ TEST(Link, SurvivesAHangUpAndAReplug) {
   EXPECT_EQ(r.link.counters().link_regains, 1u);
 }
 
+// ---- attitude: NED/FRD → ENU/FLU ----
+
+// v_enu = R(q) · v_flu.
+Vec3 rotate(const QuaternionEnu& q, const Vec3& v) {
+  const QuaternionNed as{q.w, q.x, q.y, q.z};  // the same Hamilton rotation formula
+  return rotateFrdToNed(as, v);
+}
+
+QuaternionNed nedQuaternionFromEuler(double roll, double pitch, double yaw) {
+  const double cr = std::cos(roll / 2), sr = std::sin(roll / 2), cp = std::cos(pitch / 2), sp = std::sin(pitch / 2),
+               cy = std::cos(yaw / 2), sy = std::sin(yaw / 2);
+  return {cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+          cr * cp * sy - sr * sp * cy};
+}
+
+TEST(Frames, NedQuaternionToEnuAttitude) {
+  // Level, facing north: ENU yaw π/2, a quarter turn about up.
+  const QuaternionEnu north = enuFromFluQuaternion({1, 0, 0, 0});
+  const double h = std::sqrt(0.5);
+  EXPECT_NEAR(north.w, h, 1e-12);
+  EXPECT_NEAR(north.z, h, 1e-12);
+  // Facing east (NED yaw 90°): the ENU identity.
+  const QuaternionEnu east = enuFromFluQuaternion({h, 0, 0, h});
+  EXPECT_NEAR(std::abs(east.w), 1.0, 1e-12);
+  // Known attitude: right side down 0.2 rad, nose up 0.1 rad, heading 0.3 rad east of north.
+  const double roll = 0.2, pitch_up = 0.1, heading = 0.3;
+  const QuaternionNed q = nedQuaternionFromEuler(roll, pitch_up, heading);
+  const EulerEnu e = eulerFromQuaternion(enuFromFluQuaternion(q));
+  EXPECT_NEAR(e.roll_rad, roll, 1e-12);
+  EXPECT_NEAR(e.pitch_rad, -pitch_up, 1e-12);  // ENU/FLU pitch is positive nose down
+  EXPECT_NEAR(e.yaw_rad, std::numbers::pi / 2 - heading, 1e-12);
+  // The same from ATTITUDE's Euler angles.
+  const EulerEnu a = eulerFromQuaternion(enuFromFluEulerNed(roll, pitch_up, heading));
+  EXPECT_NEAR(a.roll_rad, e.roll_rad, 1e-12);
+  EXPECT_NEAR(a.pitch_rad, e.pitch_rad, 1e-12);
+  EXPECT_NEAR(a.yaw_rad, e.yaw_rad, 1e-12);
+  // Axis by axis against the frame definitions: FLU forward = FRD forward, FLU left = −FRD right,
+  // FLU up = −FRD down; the NED result, converted to ENU, must match the ENU rotation.
+  const QuaternionEnu qe = enuFromFluQuaternion(q);
+  const Vec3 flu[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const Vec3 frd[3] = {{1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 want = enuFromNed(rotateFrdToNed(q, frd[i]));
+    const Vec3 got = rotate(qe, flu[i]);
+    EXPECT_NEAR(got.x, want.x, 1e-12) << i;
+    EXPECT_NEAR(got.y, want.y, 1e-12) << i;
+    EXPECT_NEAR(got.z, want.z, 1e-12) << i;
+  }
+  // Nose up in NED means the forward axis points up in ENU.
+  EXPECT_GT(rotate(qe, {1, 0, 0}).z, 0.09);
+  // Euler round trip.
+  const EulerEnu r = eulerFromQuaternion(quaternionFromEuler({-0.4, 0.7, -2.9}));
+  EXPECT_NEAR(r.roll_rad, -0.4, 1e-12);
+  EXPECT_NEAR(r.pitch_rad, 0.7, 1e-12);
+  EXPECT_NEAR(r.yaw_rad, -2.9, 1e-12);
+}
+
+TEST(Link, AttitudeFromAttitudeAndOdometryInEnu) {
+  Rig r;
+  r.run(1'000'000);
+  EXPECT_FALSE(r.link.vehicle().attitude_valid);
+  Attitude at;
+  at.roll_rad = 0.05f;
+  at.pitch_rad = -0.08f;  // nose down
+  at.yaw_rad = static_cast<float>(std::numbers::pi);  // facing south
+  r.autopilot.send(at);
+  r.run(20'000);
+  const VehicleState& v = r.link.vehicle();
+  ASSERT_TRUE(v.attitude_valid);
+  EXPECT_NEAR(v.roll_enu_rad, 0.05, 1e-6);
+  EXPECT_NEAR(v.pitch_enu_rad, 0.08, 1e-6);
+  EXPECT_NEAR(std::abs(v.yaw_enu_rad), std::numbers::pi / 2, 1e-6);
+  EXPECT_LT(v.yaw_enu_rad, 0);  // −π/2: south
+  const EulerEnu from_q = eulerFromQuaternion(v.enu_from_flu);
+  EXPECT_NEAR(from_q.yaw_rad, v.yaw_enu_rad, 1e-6);
+  EXPECT_NEAR(from_q.roll_rad, 0.05, 1e-6);
+  const exec::TimeUs t_att = v.attitude_time_us;
+
+  // NaN roll: yaw still taken, attitude left as it was.
+  at.roll_rad = NAN;
+  at.yaw_rad = 0;
+  r.autopilot.send(at);
+  r.run(20'000);
+  EXPECT_NEAR(v.yaw_enu_rad, std::numbers::pi / 2, 1e-6);
+  EXPECT_EQ(v.attitude_time_us, t_att);
+
+  Odometry od;
+  od.frame_id = mav::kFrameLocalNed;
+  od.child_frame_id = mav::kFrameBodyFrd;
+  const QuaternionNed q = nedQuaternionFromEuler(-0.1, 0.15, 0.0);  // left side down, nose up, north
+  od.q = {static_cast<float>(2 * q.w), static_cast<float>(2 * q.x), static_cast<float>(2 * q.y),
+          static_cast<float>(2 * q.z)};  // not unit: rejected (|q| outside 0.5..1.5)
+  r.autopilot.send(od);
+  r.run(20'000);
+  EXPECT_EQ(v.attitude_time_us, t_att);
+  od.q = {static_cast<float>(q.w), static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z)};
+  r.autopilot.send(od);
+  r.run(20'000);
+  EXPECT_GT(v.attitude_time_us, t_att);
+  EXPECT_NEAR(v.roll_enu_rad, -0.1, 1e-6);
+  EXPECT_NEAR(v.pitch_enu_rad, -0.15, 1e-6);
+  EXPECT_NEAR(v.yaw_enu_rad, std::numbers::pi / 2, 1e-6);
+  const double n = std::sqrt(v.enu_from_flu.w * v.enu_from_flu.w + v.enu_from_flu.x * v.enu_from_flu.x +
+                             v.enu_from_flu.y * v.enu_from_flu.y + v.enu_from_flu.z * v.enu_from_flu.z);
+  EXPECT_NEAR(n, 1.0, 1e-6);
+}
+
+// ---- gimbal ----
+
+TEST(Link, PointGimbalSendsDoGimbalManagerPitchyaw) {
+  Rig r;
+  r.run(1'000'000);
+  r.autopilot.ignore_count[mav::kCmdDoGimbalManagerPitchyaw] = 1;  // one retry
+  const CommandTicket t = r.link.pointGimbal(-std::numbers::pi / 4, 0.25);
+  ASSERT_NE(t, kNoTicket);
+  r.run(1'000'000);
+  EXPECT_EQ(r.link.outcome(t).result, CommandResult::kAccepted);
+  EXPECT_EQ(r.link.outcome(t).attempts, 2);
+  const auto sent = r.autopilot.commandsOf(mav::kCmdDoGimbalManagerPitchyaw);
+  ASSERT_EQ(sent.size(), 2u);
+  for (std::size_t i = 0; i < sent.size(); ++i) {
+    const CommandLong& c = sent[i];
+    EXPECT_EQ(c.command, 1000);
+    EXPECT_EQ(c.confirmation, i);
+    EXPECT_EQ(c.target_system, 1);
+    EXPECT_EQ(c.target_component, 1);  // the autopilot: PX4's gimbal manager
+    EXPECT_FLOAT_EQ(c.params[0], -45.0f);  // pitch, deg, positive up
+    EXPECT_NEAR(c.params[1], -0.25 * 180.0 / std::numbers::pi, 1e-4);  // yaw, deg, positive right
+    EXPECT_TRUE(std::isnan(c.params[2]));  // pitch rate
+    EXPECT_TRUE(std::isnan(c.params[3]));  // yaw rate
+    EXPECT_EQ(c.params[4], 0.0f);          // flags: follow the vehicle
+    EXPECT_EQ(c.params[5], 0.0f);
+    EXPECT_EQ(c.params[6], 0.0f);          // every gimbal device
+  }
+  // On the wire: params 1..7 as little-endian floats first, then the command id (0x03E8).
+  const auto frames = r.autopilot.framesOf(CommandLong::kMsgId);
+  const Frame* f = nullptr;
+  for (const auto& fr : frames) {
+    CommandLong c;
+    decode(fr, c);
+    if (c.command == mav::kCmdDoGimbalManagerPitchyaw) f = &fr;
+  }
+  ASSERT_NE(f, nullptr);
+  const auto p = f->fullPayload();
+  ASSERT_GE(p.size(), 33u);
+  EXPECT_EQ(p[28], 0xE8);
+  EXPECT_EQ(p[29], 0x03);
+  const std::uint8_t minus45[4] = {0x00, 0x00, 0x34, 0xC2};  // −45.0f
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(p[i], minus45[i]) << i;
+  const std::uint8_t nan_bytes[4] = {0x00, 0x00, 0xC0, 0x7F};  // quiet NaN
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(p[8 + i], nan_bytes[i]) << i;
+  EXPECT_EQ(r.link.counters().gimbal_commands, 1u);
+  EXPECT_EQ(commandName(mav::kCmdDoGimbalManagerPitchyaw), "gimbal_manager_pitchyaw");
+
+  // Default yaw is straight ahead; non-finite angles are refused before they are queued.
+  const CommandTicket level = r.link.pointGimbal(0.0);
+  r.run(200'000);
+  EXPECT_EQ(r.link.outcome(level).result, CommandResult::kAccepted);
+  const auto all = r.autopilot.commandsOf(mav::kCmdDoGimbalManagerPitchyaw);
+  EXPECT_EQ(all.back().params[1], 0.0f);
+  EXPECT_FALSE(std::signbit(all.back().params[1]));
+  EXPECT_EQ(r.link.pointGimbal(NAN), kNoTicket);
+  EXPECT_EQ(r.link.lastRefusal(), CommandRefusal::kInvalidArgument);
+  EXPECT_EQ(r.link.pointGimbal(0.1, INFINITY), kNoTicket);
+  EXPECT_EQ(r.link.counters().gimbal_invalid_argument, 2u);
+  EXPECT_EQ(r.link.counters().gimbal_commands, 2u);
+
+  // A refusal by the gimbal manager is reported with its result.
+  r.autopilot.results[mav::kCmdDoGimbalManagerPitchyaw] = mav::kResultDenied;
+  const CommandTicket denied = r.link.pointGimbal(-3.5);
+  r.run(200'000);
+  EXPECT_EQ(r.link.outcome(denied).result, CommandResult::kRejected);
+  EXPECT_EQ(r.link.outcome(denied).mav_result, mav::kResultDenied);
+}
+
 TEST(Link, SteadyStateDoesNotAllocate) {
   Rig r;
   r.run(2'000'000);

@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
 
 #include "drivers/mavlink/encoder.hpp"
+#include "drivers/mavlink/link.hpp"
 #include "drivers/mavlink/messages.hpp"
 #include "drivers/mavlink/parser.hpp"
 #include "drivers/sim/memory_transport.hpp"
@@ -35,6 +37,7 @@ class Client final : public FrameSink {
     if (f.msgid == CameraTrigger::kMsgId) decode(f, trigger);
     if (f.msgid == HomePosition::kMsgId) decode(f, home);
     if (f.msgid == Odometry::kMsgId) decode(f, odom);
+    if (f.msgid == Attitude::kMsgId) decode(f, att);
   }
   void poll() {
     std::array<std::uint8_t, 1024> buf{};
@@ -84,6 +87,7 @@ class Client final : public FrameSink {
   CameraTrigger trigger;
   HomePosition home;
   Odometry odom;
+  Attitude att;
 
  private:
   exec::ByteStream& io_;
@@ -279,6 +283,112 @@ TEST(Autopilot, RtlIntervalsUnknownCommandsAndDisarmRules) {
   EXPECT_NEAR(top, 31.0, 0.3);
   EXPECT_FALSE(rig.ap->armed());
   EXPECT_LT((rig.ap->positionEnu() - Vec3(3, -4, 1)).norm(), 0.4);
+}
+
+TEST(Autopilot, GimbalPitchSlewsClampsAndStampsPictures) {
+  constexpr std::uint16_t kGimbal = 1000;
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  Rig rig;
+  std::vector<CameraTriggerEvent> shots;
+  rig.ap->setCameraCallback([&](const CameraTriggerEvent& e) { shots.push_back(e); });
+  rig.run(0.5);
+  EXPECT_EQ(rig.ap->gimbalPitchRad(), 0.0);  // starts level
+  // −60° down: accepted, reached at 1.5 rad/s in 0.70 s, not before.
+  rig.client.command(kGimbal, {-60.0f, 0, NAN, NAN, 0, 0, 0});
+  rig.run(0.01);  // read at the start of this step, slewed over it
+  EXPECT_EQ(rig.lastAck(kGimbal), kAccepted);
+  EXPECT_NEAR(rig.ap->gimbalTargetPitchRad(), -60 * kDeg, 1e-6);
+  EXPECT_NEAR(rig.ap->gimbalPitchRad(), -1.5 * 0.01, 1e-9);
+  rig.run(0.49);
+  EXPECT_NEAR(rig.ap->gimbalPitchRad(), -1.5 * 0.5, 1e-9);
+  // A picture mid-slew carries the pitch of that instant.
+  rig.client.command(kDigicam, {0, 0, 0, 0, 1, 0, 0});
+  rig.run(0.01);
+  ASSERT_EQ(shots.size(), 1u);
+  EXPECT_NEAR(shots[0].gimbal_pitch_rad, -0.75, 1e-9);
+  rig.run(0.3);
+  EXPECT_NEAR(rig.ap->gimbalPitchRad(), -60 * kDeg, 1e-9);
+  rig.client.command(kImageStart, {0, 0, 1, 1, 0, 0, 0});
+  rig.run(0.01);
+  ASSERT_EQ(shots.size(), 2u);
+  EXPECT_NEAR(shots[1].gimbal_pitch_rad, -60 * kDeg, 1e-6);
+
+  // Beyond the mechanical range (−90..+90° by default): accepted and clamped.
+  rig.client.command(kGimbal, {-170.0f, 0, NAN, NAN, 0, 0, 0});
+  rig.run(1.0);
+  EXPECT_EQ(rig.lastAck(kGimbal), kAccepted);
+  EXPECT_NEAR(rig.ap->gimbalPitchRad(), -std::numbers::pi / 2, 1e-9);
+  // NaN, beyond MAVLink's −180..180°, or another gimbal device: denied, nothing moves.
+  const std::size_t acks = rig.client.acks.size();
+  rig.client.command(kGimbal, {NAN, 0, NAN, NAN, 0, 0, 0});
+  rig.client.command(kGimbal, {200.0f, 0, NAN, NAN, 0, 0, 0});
+  rig.client.command(kGimbal, {-10.0f, 0, NAN, NAN, 0, 0, 7});
+  rig.run(0.5);
+  ASSERT_EQ(rig.client.acks.size(), acks + 3);
+  for (std::size_t i = acks; i < acks + 3; ++i) {
+    EXPECT_EQ(rig.client.acks[i].command, kGimbal);
+    EXPECT_EQ(rig.client.acks[i].result, kDenied) << i;
+  }
+  EXPECT_NEAR(rig.ap->gimbalPitchRad(), -std::numbers::pi / 2, 1e-9);
+  EXPECT_EQ(rig.ap->counters().gimbal_commands, 2u);
+  // Straight ahead again, addressed to MAV_COMP_ID_GIMBAL.
+  rig.client.command(kGimbal, {0.0f, 15.0f, NAN, NAN, 0, 0, 154});
+  rig.run(1.1);
+  EXPECT_EQ(rig.lastAck(kGimbal), kAccepted);
+  EXPECT_EQ(rig.ap->gimbalPitchRad(), 0.0);
+}
+
+TEST(Autopilot, GimbalLimitsAndRateFromTheConfig) {
+  sim::PipeByteStreamPair pipe(16384);
+  Client client(pipe.b());
+  AutopilotConfig cfg;
+  cfg.gimbal_pitch_min_rad = -1.0;
+  cfg.gimbal_pitch_max_rad = 0.2;
+  cfg.gimbal_rate_rad_s = 0.5;
+  AutopilotEmulator ap(pipe.a(), cfg);
+  client.command(1000, {45.0f, 0, NAN, NAN, 0, 0, 0});
+  ap.step(10'000);
+  EXPECT_DOUBLE_EQ(ap.gimbalTargetPitchRad(), 0.2);
+  ap.step(390'000);
+  EXPECT_NEAR(ap.gimbalPitchRad(), 0.2, 1e-12);  // 0.4 s × 0.5 rad/s = 0.2
+  client.command(1000, {-90.0f, 0, NAN, NAN, 0, 0, 0});
+  ap.step(1'000'000);
+  EXPECT_NEAR(ap.gimbalPitchRad(), 0.2 - 0.5, 1e-12);
+  ap.step(10'000'000);
+  EXPECT_NEAR(ap.gimbalPitchRad(), -1.0, 1e-12);
+}
+
+// ATTITUDE and ODOMETRY carry the truth attitude (ap.enuFromBody()), in NED / FRD.
+TEST(Autopilot, AttitudeAndOdometryCarryTheTrueTilt) {
+  Rig rig;
+  // Both at 100 Hz, so that each 10 ms step ends with a fresh pair.
+  rig.client.command(kInterval, {30, 10'000, 0, 0, 0, 0, 0});
+  rig.client.command(kInterval, {331, 10'000, 0, 0, 0, 0, 0});
+  rig.client.command(kArm, {1, 0, 0, 0, 0, 0, 0});
+  rig.target = Vec3(3, -4, 6);
+  rig.target_yaw = 0.7;
+  rig.streaming = true;
+  rig.run(1.2);
+  rig.client.command(kSetMode, {1, 6, 0, 0, 0, 0, 0});
+  rig.run(3.0);
+  rig.target = Vec3(20, 5, 6);  // accelerate hard: a visible tilt
+  bool saw_tilt = false;
+  for (int i = 0; i < 20; ++i) {
+    rig.run(0.1);
+    // Streams go out after the last sub-step of a step: the last ones read are of "now".
+    const Eigen::Quaterniond truth = rig.ap->enuFromBody();
+    const mavlink::QuaternionEnu from_odom = mavlink::enuFromFluQuaternion(
+        {rig.client.odom.q[0], rig.client.odom.q[1], rig.client.odom.q[2], rig.client.odom.q[3]});
+    const mavlink::QuaternionEnu from_att =
+        mavlink::enuFromFluEulerNed(rig.client.att.roll_rad, rig.client.att.pitch_rad, rig.client.att.yaw_rad);
+    for (const auto& q : {from_odom, from_att}) {
+      const Eigen::Quaterniond got(q.w, q.x, q.y, q.z);
+      EXPECT_LT(got.normalized().angularDistance(truth), 1e-5) << i;
+    }
+    const double tilt = std::acos(std::clamp((truth * Vec3::UnitZ()).z(), -1.0, 1.0));
+    if (tilt > 0.1) saw_tilt = true;
+  }
+  EXPECT_TRUE(saw_tilt);
 }
 
 TEST(Autopilot, Deterministic) {

@@ -29,7 +29,11 @@ constexpr std::uint8_t kLandedOnGround = 1, kLandedInAir = 2, kLandedTakeoff = 3
 constexpr std::uint8_t kResultAccepted = 0, kResultTemporarilyRejected = 1, kResultDenied = 2, kResultUnsupported = 3;
 constexpr std::uint16_t kCmdRtl = 20, kCmdLand = 21, kCmdTakeoff = 22, kCmdSetMode = 176, kCmdDigicam = 203,
                         kCmdArm = 400, kCmdSetInterval = 511, kCmdRequestMessage = 512, kCmdImageStart = 2000,
-                        kCmdImageStop = 2001;
+                        kCmdImageStop = 2001, kCmdGimbalManagerPitchyaw = 1000;
+// Gimbal devices this manager answers for (param7): 0 all, 1 the first non-MAVLink gimbal,
+// 154 MAV_COMP_ID_GIMBAL. MAVLink's range for the pitch angle is −180..180°.
+constexpr float kGimbalDeviceAll = 0.0f, kGimbalDeviceFirst = 1.0f, kGimbalDeviceCompId = 154.0f;
+constexpr float kGimbalMaxAbsPitch_deg = 180.0f;
 constexpr float kForceDisarmMagic = 21196.0f;
 constexpr std::uint8_t kFrameLocalNed = 1, kFrameBodyFrd = 12;
 constexpr std::uint8_t kSeverityWarning = 4, kSeverityInfo = 6;
@@ -83,6 +87,7 @@ AutopilotEmulator::AutopilotEmulator(exec::ByteStream& link, const AutopilotConf
   pos_ = config_.home_enu_m;
   hold_pos_ = pos_;
   yaw_ = hold_yaw_ = config_.home_yaw_enu_rad;
+  gimbal_pitch_ = gimbal_target_ = clampGimbal(0.0);
   tx_.reserve(config_.tx_capacity_bytes);
   const StreamRates& r = config_.rates;
   const std::array<std::pair<std::uint32_t, double>, 8> table = {{{Heartbeat::kMsgId, r.heartbeat_hz},
@@ -134,6 +139,7 @@ void AutopilotEmulator::stepTo(exec::TimeUs now_us) {
     const exec::TimeUs dt = std::min(max_step, now_us - now_us_);
     now_us_ += dt;
     integrate(static_cast<double>(dt) * 1e-6);
+    slewGimbal(static_cast<double>(dt) * 1e-6);
     if (capture_remaining_ != 0 && capture_interval_us_ > 0 && now_us_ >= next_capture_us_) {
       trigger();
       next_capture_us_ += capture_interval_us_;
@@ -351,7 +357,37 @@ void AutopilotEmulator::handleCommand(const Frame& f) {
       ack(f, c.command, kResultAccepted);
       if (p[4] >= 0.5f) trigger();
       return;
+    case kCmdGimbalManagerPitchyaw: {
+      // param1 pitch (deg, up), param2 yaw (deg, right; a pitch-only gimbal ignores it), param3/4
+      // rates (NaN: the gimbal's own), param5 flags (lock bits ignored: always body-relative),
+      // param7 gimbal device.
+      const bool ours = p[6] == kGimbalDeviceAll || p[6] == kGimbalDeviceFirst || p[6] == kGimbalDeviceCompId;
+      if (!ours || !std::isfinite(p[0]) || std::abs(p[0]) > kGimbalMaxAbsPitch_deg) {
+        ack(f, c.command, kResultDenied);
+        return;
+      }
+      gimbal_target_ = clampGimbal(static_cast<double>(p[0]) * kPi / 180.0);
+      ++counters_.gimbal_commands;
+      ack(f, c.command, kResultAccepted);
+      return;
+    }
     default: ack(f, c.command, kResultUnsupported); return;
+  }
+}
+
+double AutopilotEmulator::clampGimbal(double pitch_rad) const {
+  const double lo = std::min(config_.gimbal_pitch_min_rad, config_.gimbal_pitch_max_rad);
+  const double hi = std::max(config_.gimbal_pitch_min_rad, config_.gimbal_pitch_max_rad);
+  return std::clamp(pitch_rad, lo, hi);
+}
+
+void AutopilotEmulator::slewGimbal(double dt_s) {
+  const double error = gimbal_target_ - gimbal_pitch_;
+  const double max_step = config_.gimbal_rate_rad_s * dt_s;
+  if (config_.gimbal_rate_rad_s <= 0 || std::abs(error) <= max_step) {
+    gimbal_pitch_ = gimbal_target_;
+  } else {
+    gimbal_pitch_ += error > 0 ? max_step : -max_step;
   }
 }
 
@@ -362,6 +398,7 @@ void AutopilotEmulator::trigger() {
   e.position_enu_m = pos_;
   e.enu_from_body = enuFromBody();
   e.yaw_enu_rad = yaw_;
+  e.gimbal_pitch_rad = gimbal_pitch_;
   ++counters_.camera_triggers;
   CameraTrigger m;
   m.time_us = static_cast<std::uint64_t>(now_us_);

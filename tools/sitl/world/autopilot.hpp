@@ -7,10 +7,12 @@
 // 24–31; OFFBOARD is refused unless SET_POSITION_TARGET_LOCAL_NED has streamed without a gap
 // > 0.5 s for ≥ 1 s; in OFFBOARD a gap > 0.5 s is a failsafe to hold (AUTO.LOITER); takeoff, land
 // and return-to-launch are AUTO sub modes; after landing it disarms itself after 2 s.
+// A one-axis (pitch) camera gimbal answers MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW (see README.md).
 // Deterministic: time only moves through step()/stepTo(), the SITL's stepped clock.
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <numbers>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -69,6 +71,11 @@ struct AutopilotConfig {
   double hover_current_a = 18.0;
   int battery_cells = 4;
   std::size_t tx_capacity_bytes = 64 * 1024;  // queued output beyond this is dropped and counted
+  // Pitch gimbal: camera elevation relative to the body, positive up (MAVLink's sense). Requests
+  // are clamped to [min, max] and slewed to at rate (≤ 0: instantly). Starts level (0, clamped).
+  double gimbal_pitch_min_rad = -std::numbers::pi / 2;
+  double gimbal_pitch_max_rad = std::numbers::pi / 2;
+  double gimbal_rate_rad_s = 1.5;
 };
 
 enum class Px4Mode : std::uint8_t { kManual, kAltctl, kPosctl, kHold, kTakeoff, kLand, kRtl, kOffboard };
@@ -81,6 +88,9 @@ struct CameraTriggerEvent {
   Vec3 position_enu_m = Vec3::Zero();
   Eigen::Quaterniond enu_from_body = Eigen::Quaterniond::Identity();  // body FLU
   double yaw_enu_rad = 0;
+  // The gimbal's pitch at the trigger instant: relative to the body, positive up (camera.hpp's
+  // cameraPoseFromBody() takes it positive down: pass −gimbal_pitch_rad).
+  double gimbal_pitch_rad = 0;
 };
 
 struct AutopilotCounters {
@@ -93,6 +103,7 @@ struct AutopilotCounters {
   std::uint64_t offboard_refused = 0;
   std::uint64_t offboard_failsafes = 0;
   std::uint64_t camera_triggers = 0;
+  std::uint64_t gimbal_commands = 0;     // DO_GIMBAL_MANAGER_PITCHYAW accepted
   std::uint64_t frames_out = 0;
   std::uint64_t bytes_dropped = 0;       // tx queue overflow
 };
@@ -113,6 +124,8 @@ class AutopilotEmulator {
   double yawEnu() const { return yaw_; }
   Eigen::Quaterniond enuFromBody() const;  // body FLU
   bool armed() const { return armed_; }
+  double gimbalPitchRad() const { return gimbal_pitch_; }         // now, body-relative, positive up
+  double gimbalTargetPitchRad() const { return gimbal_target_; }  // the clamped request
   Px4Mode mode() const { return mode_; }
   std::uint8_t landedState() const;
   double batteryRemaining() const;  // 0..1
@@ -149,6 +162,8 @@ class AutopilotEmulator {
   void send(const M& msg);
   void statusText(std::uint8_t severity, const char* text);
   void trigger();
+  void slewGimbal(double dt_s);
+  double clampGimbal(double pitch_rad) const;
   void flush();
   double groundZ() const { return config_.home_enu_m.z(); }
   bool onGround() const;
@@ -181,6 +196,8 @@ class AutopilotEmulator {
   int capture_remaining_ = 0;      // interval capture: images left (−1: until stopped)
   exec::TimeUs capture_interval_us_ = 0;
   exec::TimeUs next_capture_us_ = 0;
+
+  double gimbal_pitch_ = 0, gimbal_target_ = 0;
 
   double consumed_mah_ = 0;
   std::array<Stream, 8> streams_{};
