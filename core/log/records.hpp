@@ -25,6 +25,7 @@ enum class RecordType : std::uint16_t {
   kConfig = 4,        // ConfigRecord
   kKv = 5,            // KvRecord
   kBinary = 6,        // BinaryRecord
+  kDefect = 7,        // DefectRecord
 };
 
 enum class Severity : std::uint8_t { kDebug = 0, kInfo = 1, kWarning = 2, kError = 3, kCritical = 4 };
@@ -124,6 +125,50 @@ struct BinaryRecord {
   static constexpr void fields(S& s, V& v) {
     v.field("tag", s.tag);
     v.field("data", s.data);
+  }
+};
+
+// A crack the onboard detector found on a picture and placed on a voxel face of the map
+// (core/vision/defects.hpp fills it; the run folder's detections.json has the same rows).
+struct DefectRecord {
+  static constexpr RecordType kType = RecordType::kDefect;
+  static constexpr std::string_view kName = "defect";
+  std::uint32_t capture_index = 0;  // the picture's row in captures.csv
+  std::uint32_t index = 0;          // the defect's number on its picture
+  std::string_view image;           // the picture's file in the run folder; may be empty
+  std::int32_t box_x_min_px = 0;    // detection box, [min, max) in full-resolution pixels
+  std::int32_t box_y_min_px = 0;
+  std::int32_t box_x_max_px = 0;
+  std::int32_t box_y_max_px = 0;
+  double confidence = 0.0;          // crack probability, 0..1
+  std::int32_t voxel_i = 0;         // the occupied voxel the centroid's ray hits
+  std::int32_t voxel_j = 0;
+  std::int32_t voxel_k = 0;
+  std::string_view face;            // the face the ray enters through: +x -x +y -y +z -z
+  double x_enu_m = 0.0;             // the hit point, local ENU
+  double y_enu_m = 0.0;
+  double z_enu_m = 0.0;
+  double range_m = 0.0;             // camera to hit point
+  std::string_view crop;            // the crop's file in the run folder; may be empty
+  template <class S, class V>
+  static constexpr void fields(S& s, V& v) {
+    v.field("capture_index", s.capture_index);
+    v.field("index", s.index);
+    v.field("image", s.image);
+    v.field("box_x_min_px", s.box_x_min_px);
+    v.field("box_y_min_px", s.box_y_min_px);
+    v.field("box_x_max_px", s.box_x_max_px);
+    v.field("box_y_max_px", s.box_y_max_px);
+    v.field("confidence", s.confidence);
+    v.field("voxel_i", s.voxel_i);
+    v.field("voxel_j", s.voxel_j);
+    v.field("voxel_k", s.voxel_k);
+    v.field("face", s.face);
+    v.field("x_enu_m", s.x_enu_m);
+    v.field("y_enu_m", s.y_enu_m);
+    v.field("z_enu_m", s.z_enu_m);
+    v.field("range_m", s.range_m);
+    v.field("crop", s.crop);
   }
 };
 

@@ -19,6 +19,7 @@ constexpr RecordSchema schemaOf() {
 constexpr std::array kSchemas = {
     schemaOf<TextRecord>(),   schemaOf<TaskCountersRecord>(), schemaOf<ErrorRecord>(),
     schemaOf<ConfigRecord>(), schemaOf<KvRecord>(),           schemaOf<BinaryRecord>(),
+    schemaOf<DefectRecord>(),
 };
 
 }  // namespace

@@ -72,19 +72,8 @@ EngineError Engine::configure(const Model& model, const EngineConfig& config) {
     return EngineError::kBadConfig;
   }
   config_ = config;
-  if (config.force_isa) {
-    kernels_ = kernelsFor(config.isa);
-  } else {
-    // The best ISA at or below the requested one that this CPU has.
-    KernelIsa pick = KernelIsa::kScalar;
-    for (KernelIsa isa : {KernelIsa::kAvxVnni, KernelIsa::kAvx512Vnni, KernelIsa::kAvx2}) {
-      if (static_cast<int>(isa) <= static_cast<int>(config.isa) && isaAvailable(isa)) {
-        pick = isa;
-        break;
-      }
-    }
-    kernels_ = kernelsFor(pick);
-  }
+  // Exactly the requested ISA, or the best this CPU has at or below its level.
+  kernels_ = kernelsFor(config.force_isa ? config.isa : bestIsaAtOrBelow(config.isa, config.cpu), config.cpu);
 
   bytes_ = 0;
   const std::size_t nt = model.tensorCount();

@@ -33,8 +33,9 @@ struct EngineConfig {
   std::uint32_t max_height_px = 384;
   bool int8 = true;
   bool float_path = false;  // float buffers cost 4× the int8 ones; tests and benchmarks turn it on
-  KernelIsa isa = KernelIsa::kAvxVnni;  // the best available at or below this one is used
+  KernelIsa isa = KernelIsa::kAvxVnni;  // the best available at or below this level is used (isaLevel)
   bool force_isa = false;  // use exactly isa (the reference if the CPU lacks it)
+  CpuInfo cpu{};           // what the platform reports (AArch64: HWCAP, for the dot-product kernels)
 };
 
 enum class EngineError : std::uint8_t {

@@ -48,6 +48,14 @@ struct Hit {
   Face face = Face::kPosX;              // the face the ray entered through
 };
 
+// The map's ray cast, for code that cannot take a template callable (DetectorTask): where the ray
+// from origin along the unit direction first enters an occupied voxel, and through which face.
+class RayCaster {
+ public:
+  virtual ~RayCaster() = default;
+  virtual std::optional<Hit> cast(const Vec3& origin_enu_m, const Vec3& dir_enu) const = 0;
+};
+
 struct DefectRecord {
   std::array<std::int32_t, 3> voxel{};
   Face face = Face::kPosX;

@@ -2,17 +2,35 @@
 // Conv kernels behind one interface: a kernel computes output rows [y0, y1) of one conv layer.
 // Every int8 kernel is bit-exact with the scalar reference (kernels_scalar.cpp); the SIMD ones
 // live in kernels_x86.cpp (AVX2, AVX-VNNI, AVX-512 VNNI through target attributes, chosen at run
-// time by CPU feature) and fall back to the reference elsewhere (aarch64 builds the reference).
+// time by CPU feature) and kernels_neon.cpp (AArch64 NEON, and the ARMv8.2 dot product through a
+// target attribute). Other builds have the reference only.
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
 
 namespace gatsbi::vision {
 
-enum class KernelIsa : std::uint8_t { kScalar = 0, kAvx2, kAvxVnni, kAvx512Vnni };
+// New values go at the end: the numbers are what --isa and the tests name.
+enum class KernelIsa : std::uint8_t { kScalar = 0, kAvx2, kAvxVnni, kAvx512Vnni, kNeon, kNeonDot };
 std::string_view toString(KernelIsa isa);
-bool isaAvailable(KernelIsa isa);
-KernelIsa bestIsa();
+
+// What the kernels may use beyond what this code can find out itself. x86-64 features come from
+// CPUID, an instruction, read here. AArch64 features are only reported by the OS kernel
+// (getauxval(AT_HWCAP) on Linux), a call core/ does not make, so the platform passes its HWCAP
+// word in. 0 means "not told": plain NEON only, which every AArch64 CPU has.
+struct CpuInfo {
+  std::uint64_t linux_hwcap = 0;  // getauxval(AT_HWCAP)
+};
+inline constexpr std::uint64_t kHwcapAsimdDp = 1u << 20;  // Linux arm64 HWCAP_ASIMDDP (uapi hwcap.h)
+
+bool isaAvailable(KernelIsa isa, const CpuInfo& cpu = {});
+// A rough order across architectures, for "the best at or below": scalar 0; AVX2, NEON 1;
+// AVX-VNNI, NEON dot product 2; AVX-512 VNNI 3.
+int isaLevel(KernelIsa isa);
+// The preferred available ISA whose level is at most level(cap) (AVX-VNNI before AVX-512 VNNI:
+// the same 256-bit work without the frequency penalty).
+KernelIsa bestIsaAtOrBelow(KernelIsa cap, const CpuInfo& cpu = {});
+KernelIsa bestIsa(const CpuInfo& cpu = {});
 
 // A tensor plane in NHWC with a one-pixel border on every side (filled with the zero point, or 0.0
 // in float), so that 3×3 "same" convs read no out-of-range pixel. data points at pixel (0, 0).
@@ -76,7 +94,7 @@ struct KernelSet {
 };
 
 // The kernels for isa (the reference when isa is not available on this CPU or build).
-KernelSet kernelsFor(KernelIsa isa);
+KernelSet kernelsFor(KernelIsa isa, const CpuInfo& cpu = {});
 
 // Bytes of scratch a kernel set needs for a layer whose output row is out_width wide.
 std::size_t scratchBytes(const ConvLayer& layer, int out_width);
@@ -85,8 +103,9 @@ namespace detail {
 void convInt8Reference(const ConvLayer&, const Plane<std::int8_t>&, const Plane<std::int8_t>&, int, int,
                        const Scratch&);
 void convFloatReference(const ConvLayer&, const Plane<float>&, const Plane<float>&, int, int, const Scratch&);
-// Provided by kernels_x86.cpp on x86-64 builds, by kernels_none.cpp elsewhere.
-bool x86Kernels(KernelIsa isa, KernelSet& out);
+// The SIMD kernels of this build for isa, false when the build or the CPU lacks them. Provided by
+// kernels_x86.cpp (x86-64), kernels_neon.cpp (AArch64) or kernels_none.cpp (anything else).
+bool simdKernels(KernelIsa isa, const CpuInfo& cpu, KernelSet& out);
 }  // namespace detail
 
 }  // namespace gatsbi::vision

@@ -1,6 +1,6 @@
-// Builds without x86-64 SIMD kernels (aarch64 and others) run the reference kernels.
+// Builds without SIMD kernels (neither x86-64 nor AArch64) run the reference kernels.
 #include "core/vision/kernels.hpp"
 
 namespace gatsbi::vision::detail {
-bool x86Kernels(KernelIsa, KernelSet&) { return false; }
+bool simdKernels(KernelIsa, const CpuInfo&, KernelSet&) { return false; }
 }  // namespace gatsbi::vision::detail

@@ -11,6 +11,8 @@ std::string_view toString(KernelIsa isa) {
     case KernelIsa::kAvx2: return "avx2";
     case KernelIsa::kAvxVnni: return "avx-vnni";
     case KernelIsa::kAvx512Vnni: return "avx512-vnni";
+    case KernelIsa::kNeon: return "neon";
+    case KernelIsa::kNeonDot: return "neon-dotprod";
   }
   return "unknown";
 }
@@ -62,24 +64,40 @@ void convFloatReference(const ConvLayer& l, const Plane<float>& in, const Plane<
 
 }  // namespace detail
 
-bool isaAvailable(KernelIsa isa) {
+bool isaAvailable(KernelIsa isa, const CpuInfo& cpu) {
   if (isa == KernelIsa::kScalar) return true;
   KernelSet ks;
-  return detail::x86Kernels(isa, ks);
+  return detail::simdKernels(isa, cpu, ks);
 }
 
-KernelIsa bestIsa() {
-  for (KernelIsa isa : {KernelIsa::kAvxVnni, KernelIsa::kAvx512Vnni, KernelIsa::kAvx2}) {
-    if (isaAvailable(isa)) return isa;
+int isaLevel(KernelIsa isa) {
+  switch (isa) {
+    case KernelIsa::kScalar: return 0;
+    case KernelIsa::kAvx2:
+    case KernelIsa::kNeon: return 1;
+    case KernelIsa::kAvxVnni:
+    case KernelIsa::kNeonDot: return 2;
+    case KernelIsa::kAvx512Vnni: return 3;
+  }
+  return 0;
+}
+
+KernelIsa bestIsaAtOrBelow(KernelIsa cap, const CpuInfo& cpu) {
+  constexpr KernelIsa kPreference[] = {KernelIsa::kAvxVnni, KernelIsa::kAvx512Vnni, KernelIsa::kAvx2,
+                                       KernelIsa::kNeonDot, KernelIsa::kNeon};
+  for (KernelIsa isa : kPreference) {
+    if (isaLevel(isa) <= isaLevel(cap) && isaAvailable(isa, cpu)) return isa;
   }
   return KernelIsa::kScalar;
 }
 
-KernelSet kernelsFor(KernelIsa isa) {
+KernelIsa bestIsa(const CpuInfo& cpu) { return bestIsaAtOrBelow(KernelIsa::kAvx512Vnni, cpu); }
+
+KernelSet kernelsFor(KernelIsa isa, const CpuInfo& cpu) {
   KernelSet ks{KernelIsa::kScalar, &detail::convInt8Reference, &detail::convFloatReference};
   if (isa != KernelIsa::kScalar) {
     KernelSet simd;
-    if (detail::x86Kernels(isa, simd)) ks = simd;
+    if (detail::simdKernels(isa, cpu, simd)) ks = simd;
   }
   return ks;
 }

@@ -7,7 +7,7 @@
 //  - Requantization in SIMD reproduces quant.hpp's rule exactly (see requantV).
 //  - float: AVX2 + FMA, same tiling; used for the float path and for the int8/float comparison.
 // Each function carries its own target attribute; nothing here runs unless the CPU reports the
-// feature (x86Kernels), so the rest of the build keeps the baseline ISA.
+// feature (simdKernels), so the rest of the build keeps the baseline ISA.
 #include <cpuid.h>
 #include <immintrin.h>
 
@@ -390,7 +390,7 @@ bool hasAvxVnni() {
 }  // namespace
 
 namespace detail {
-bool x86Kernels(KernelIsa isa, KernelSet& out) {
+bool simdKernels(KernelIsa isa, const CpuInfo&, KernelSet& out) {
   if (!hasAvx2()) return false;
   switch (isa) {
     case KernelIsa::kAvx2:
@@ -405,6 +405,8 @@ bool x86Kernels(KernelIsa isa, KernelSet& out) {
       out = KernelSet{isa, &convAvx512Vnni, &convFloatAvx2};
       return true;
     case KernelIsa::kScalar:
+    case KernelIsa::kNeon:
+    case KernelIsa::kNeonDot:
       return false;
   }
   return false;
