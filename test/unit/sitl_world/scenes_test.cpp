@@ -76,11 +76,12 @@ TEST(Scenes, ObstaclesAreTagged) {
   // The chemical plant's rack supports and the trees are obstacles, the pipes infrastructure.
   auto s = buildScene("chemical_plant");
   ASSERT_TRUE(s);
-  // A rack post stands at x = −19, y = ±1.6.
-  const RayHit post = s->world.raycast(Vec3(-19, -6, 2.5), Vec3::UnitY(), 10);
+  // A rack post stands at x = −19, y = ±1.6 (before the procedural scenes' offset off the grid).
+  const Vec3 off(0.37, 0.29, 0.23);
+  const RayHit post = s->world.raycast(Vec3(-19, -6, 2.5) + off, Vec3::UnitY(), 10);
   ASSERT_TRUE(post.hit);
   EXPECT_EQ(post.tag, SurfaceTag::kObstacle);
-  const RayHit pipe = s->world.raycast(Vec3(0, 0, 12), -Vec3::UnitZ(), 10);
+  const RayHit pipe = s->world.raycast(Vec3(0, 0, 12) + off, -Vec3::UnitZ(), 10);
   ASSERT_TRUE(pipe.hit);
   EXPECT_EQ(pipe.tag, SurfaceTag::kInfrastructure);
 }

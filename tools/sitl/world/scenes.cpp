@@ -10,6 +10,10 @@
 #include "tools/sitl/world/rng.hpp"
 
 namespace gatsbi::sitl {
+
+namespace {
+const Vec3 kProceduralOffsetM(0.37, 0.29, 0.23);
+}  // namespace
 namespace {
 constexpr double kPi = std::numbers::pi;
 
@@ -368,6 +372,16 @@ Result<Scene> buildScene(const std::string& name_or_path, const SceneOptions& op
     else chemicalPlant(m, rng, home);
     scene.name = name_or_path;
     scene.source = "procedural";
+    // The generators place surfaces on whole metres; real structures are not aligned with the
+    // map's voxel grid, and a surface lying exactly on a voxel boundary would put LiDAR returns
+    // (2 mm range steps) on either side of it at random. Shift the structure (not the ground) off
+    // the grid by a fixed fraction of a metre.
+    for (Triangle& t : m.triangles()) {
+      t.a_enu_m += kProceduralOffsetM;
+      t.b_enu_m += kProceduralOffsetM;
+      t.c_enu_m += kProceduralOffsetM;
+    }
+    home += Vec3(kProceduralOffsetM.x(), kProceduralOffsetM.y(), 0.0);
     scene.world.addTriangles(m.triangles());
     scene.ground_z_m = 0.0;
     scene.world.addGroundPlane(0.0, options.ground_margin_m);
