@@ -1,10 +1,15 @@
 #include "firmware/topology.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <new>
 #include <string>
 
 #include "core/exec/alloc_hooks.hpp"
 #include "core/exec/errors.hpp"
 #include "core/log/records.hpp"
+#include "core/mission/settings.hpp"
 
 namespace gatsbi::firmware {
 namespace {
@@ -43,6 +48,17 @@ MissionConfig missionConfigFrom(const config::Params& p) {
   m.hold_us = static_cast<exec::TimeUs>(p.mission.hold_s * 1e6);
   m.home_return = p.mission.home_return;
   m.max_speed_m_s = p.vehicle.max_speed_m_s;
+  m.max_accel_m_s2 = p.vehicle.max_accel_m_s2;
+  m.capture_tolerance_m = p.mission.capture_tolerance_m;
+  m.capture_yaw_tolerance_rad = p.mission.capture_yaw_tolerance_deg * 3.14159265358979323846 / 180.0;
+  m.capture_settle_us = static_cast<exec::TimeUs>(p.mission.capture_settle_s * 1e6);
+  m.link_loss_hold_us = static_cast<exec::TimeUs>(p.mission.link_loss_hold_s * 1e6);
+  m.gimbal = p.camera.mount == config::CameraMount::kGimbal;
+  switch (p.camera.mount) {
+    case config::CameraMount::kUp: m.camera_pitch_rad = 3.14159265358979323846 / 2; break;
+    case config::CameraMount::kDown: m.camera_pitch_rad = -3.14159265358979323846 / 2; break;
+    default: m.camera_pitch_rad = p.camera.pitch_deg * 3.14159265358979323846 / 180.0; break;
+  }
   m.waypoint_count = p.mission.waypoints.size() < kMaxMissionWaypoints ? p.mission.waypoints.size() : kMaxMissionWaypoints;
   for (std::size_t i = 0; i < m.waypoint_count; ++i) {
     const config::Vec3& w = p.mission.waypoints[i];
@@ -124,10 +140,45 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
       lidar_task_(lidar_, poses_, link_),
       lidar_telemetry_(lidar_, scan_sink_),
       map_(mapConfigFrom(params)),
-      map_task_(map_sink_, map_) {
+      map_task_(map_sink_, map_),
+      map_gate_(map_task_),
+      planner_telemetry_(map_gate_) {
   telemetry_.addSource(link_task_);
   telemetry_.addSource(lidar_telemetry_);
   telemetry_.addSource(map_task_);
+  telemetry_.addSource(planner_telemetry_);
+  if (params.mission.waypoints.empty()) {
+    if (io.route != nullptr) {
+      mission_.setLegSource(io.route);
+    } else {
+      mission::PlannerSettings ps = mission::plannerSettingsFromParams(params, kPlannerWorkUnitsPerMs);
+      // The planner's share: half of what the map leaves of the memory budget. Its tables grow
+      // with the square of the GTSP capacity (instance and solver costs, ~3 n^2 doubles).
+      const double share_b = 0.5 * static_cast<double>(params.exec.memory_budget_mib - params.exec.map_share_mib) * 1024.0 * 1024.0;
+      const auto fit = static_cast<std::int32_t>(std::sqrt(std::max(share_b, 0.0) / (3.0 * sizeof(double))));
+      if (fit < ps.max_gtsp_vertices) {
+        ps.max_gtsp_vertices = std::max<std::int32_t>(fit, 64);
+        char text[160];
+        std::snprintf(text, sizeof text, "planner: GTSP capacity limited to %d vertices by exec.memory_budget_mib",
+                      ps.max_gtsp_vertices);
+        writer_.writeText(io.clock.nowUs(), log::Severity::kWarning, text);
+      }
+      try {
+        planner_ = std::make_unique<mission::InspectionPlanner>(ps, map_, io.wall_clock);
+      } catch (const std::bad_alloc&) {
+        // Degrade, never crash: without its tables there is no inspection; the mission stays idle.
+        exec::errors().record(exec::ErrorCode::kArenaExhausted, GATSBI_HERE);
+        writer_.writeText(io.clock.nowUs(), log::Severity::kError,
+                          "planner: its tables do not fit exec.memory_budget_mib; no inspection (mission idle)");
+        if (io.echo_events) std::printf("gatsbi: planner: its tables do not fit exec.memory_budget_mib; no inspection\n");
+        return;
+      }
+      mission_.setLegSource(planner_.get());
+      planner_task_.set(planner_.get());
+      map_gate_.set(planner_.get());
+      planner_telemetry_.set(planner_.get());
+    }
+  }
 }
 
 std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> table) {
@@ -143,8 +194,9 @@ std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> 
       {"mavlink_link", &link_task_, false},
       {"setpoint_stream", &setpoint_task_, false},
       {"mission", &mission_task_, false},
+      {"planner", &planner_task_, false},
       {"lidar_rx", &lidar_task_, false},
-      {"map_integrate", &map_task_, false},
+      {"map_integrate", &map_gate_, false},
   };
   std::string names;
   for (const auto& k : known) names += (names.empty() ? "" : ", ") + std::string(k.name);

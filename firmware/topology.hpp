@@ -21,7 +21,10 @@
 #include "drivers/mavlink/link.hpp"
 #include "drivers/vlp16/receiver.hpp"
 #include "core/map/semantic_map.hpp"
+#include "core/mission/leg_source.hpp"
+#include "core/mission/planner.hpp"
 #include "firmware/flight_tasks.hpp"
+#include "firmware/inspection_tasks.hpp"
 #include "firmware/map_integrate.hpp"
 #include "firmware/waypoint_mission.hpp"
 
@@ -43,7 +46,15 @@ struct PlatformIo {
   bool echo_events = false;                          // link and mission events also on stdout
   // Per-point classes beside the lidar packets (SITL's label side channel); none in flight.
   PointLabels* point_labels = nullptr;
+  // A precomputed route to fly instead of inspecting with the onboard planner (SITL baselines).
+  mission::LegSource* route = nullptr;
+  // A wall clock for the planner's computation figures (reports only; never logged). None: 0 s.
+  const exec::Clock* wall_clock = nullptr;
 };
+
+// Work units the planner counts per millisecond of its configured budgets (planner.*_budget_ms);
+// the SITL runner's lockstep scheduler grants anytime tasks the same 10 units per microsecond.
+inline constexpr std::uint64_t kPlannerWorkUnitsPerMs = 10'000;
 
 // The map's settings from the parameters (exec.map_share_mib, map.*).
 map::MapConfig mapConfigFrom(const config::Params& p);
@@ -96,6 +107,9 @@ class Topology {
   const LidarTelemetry& lidarTelemetry() const { return lidar_telemetry_; }
   const map::SemanticMap& semanticMap() const { return map_; }
   const MapIntegrateTask& mapTask() const { return map_task_; }
+  // The onboard inspection planner (null when flying fixed waypoints or a given route).
+  const mission::InspectionPlanner* planner() const { return planner_.get(); }
+  map::SemanticMap& semanticMapForUpdate() { return map_; }
 
   // Writes the final counters and flushes the log.
   exec::IoStatus shutdown();
@@ -103,6 +117,8 @@ class Topology {
  private:
   const config::Params& params_;
   PlatformIo io_;
+  // Made in the constructor's body once the map exists (inspection mode only).
+  std::unique_ptr<mission::InspectionPlanner> planner_;
   std::vector<std::uint8_t> log_buffer_;  // sized once, at construction
   log::FlightLogWriter writer_;
   exec::Scheduler scheduler_;
@@ -116,6 +132,7 @@ class Topology {
   SetpointStreamTask setpoint_task_;
   WaypointMission mission_;
   MissionTask mission_task_;
+  PlannerTask planner_task_;
   ScanCounterSink scan_sink_;
   PoseHistory poses_;
   MapScanSink map_sink_;
@@ -124,6 +141,8 @@ class Topology {
   LidarTelemetry lidar_telemetry_;
   map::SemanticMap map_;
   MapIntegrateTask map_task_;
+  GatedTask map_gate_;
+  PlannerTelemetry planner_telemetry_;
 };
 
 }  // namespace gatsbi::firmware

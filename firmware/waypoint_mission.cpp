@@ -26,7 +26,18 @@ double distance(const Vec3& a, const Vec3& b) {
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-bool active(MissionPhase p) { return p >= MissionPhase::kGuided && p <= MissionPhase::kLanding; }
+bool active(MissionPhase p) { return p >= MissionPhase::kGuided && p <= MissionPhase::kSettle; }
+
+// A lost link that has not come back in this long ends the mission.
+constexpr exec::TimeUs kLinkLostGiveUpUs = 60'000'000;
+// A leg that takes this much longer than its trajectory is given up.
+constexpr exec::TimeUs kLegSlackUs = 20'000'000;
+
+double wrapAngle(double a) {
+  while (a > 3.14159265358979323846) a -= 2 * 3.14159265358979323846;
+  while (a < -3.14159265358979323846) a += 2 * 3.14159265358979323846;
+  return a;
+}
 
 }  // namespace
 
@@ -41,6 +52,9 @@ std::string_view toString(MissionPhase phase) {
     case MissionPhase::kOffboard: return "offboard";
     case MissionPhase::kFly: return "fly";
     case MissionPhase::kHold: return "hold";
+    case MissionPhase::kSettle: return "settle";
+    case MissionPhase::kLinkLost: return "link_lost";
+    case MissionPhase::kLinkHold: return "link_hold";
     case MissionPhase::kReturn: return "return";
     case MissionPhase::kLanding: return "landing";
     case MissionPhase::kDone: return "done";
@@ -55,7 +69,7 @@ WaypointMission::WaypointMission(const MissionConfig& config, mavlink::Autopilot
       link_(link),
       log_(log),
       echo_(echo),
-      phase_(config.waypoint_count == 0 ? MissionPhase::kIdle : MissionPhase::kWaitLink) {
+      phase_(config.waypoint_count == 0 && config.legs == nullptr ? MissionPhase::kIdle : MissionPhase::kWaitLink) {
   if (config_.waypoint_count > kMaxMissionWaypoints) config_.waypoint_count = kMaxMissionWaypoints;
 }
 
@@ -132,13 +146,22 @@ void WaypointMission::step(exec::TimeUs now_us) {
   last_step_us_ = now_us;
   have_last_step_ = true;
   if (active(phase_) && !link_.up()) {
-    abort(now_us, "autopilot link lost; its failsafe is in charge");
+    if (!legMode() || phase_ < MissionPhase::kFly) {
+      abort(now_us, "autopilot link lost; its failsafe is in charge");
+      return;
+    }
+    ++counters_.link_losses;
+    lost_in_ = phase_;
+    enter(MissionPhase::kLinkLost, now_us);
+    note(now_us, log::Severity::kWarning, "mission: link lost in flight; the autopilot's failsafe is in charge until it returns");
     return;
   }
   const mavlink::VehicleState& v = link_.vehicle();
   const bool px4 = link_.config().autopilot == AutopilotKind::kPx4;
   const Vec3 takeoff_point{home_enu_m_.x, home_enu_m_.y, home_enu_m_.z + config_.takeoff_altitude_m};
   bool failed = false;
+  // The leg source sees the climb too (the space the vehicle flies through is free).
+  if (legMode() && phase_ >= MissionPhase::kTakeoff && phase_ <= MissionPhase::kOffboard) config_.legs->observe(view(now_us));
   switch (phase_) {
     case MissionPhase::kIdle:
     case MissionPhase::kDone:
@@ -154,8 +177,13 @@ void WaypointMission::step(exec::TimeUs now_us) {
       yaw_enu_rad_ = v.yaw_valid ? v.yaw_enu_rad : 0.0;
       {
         char text[128];
-        std::snprintf(text, sizeof text, "mission: home at (%.2f, %.2f, %.2f) ENU, %zu waypoints", home_enu_m_.x,
-                      home_enu_m_.y, home_enu_m_.z, config_.waypoint_count);
+        if (legMode()) {
+          std::snprintf(text, sizeof text, "mission: home at (%.2f, %.2f, %.2f) ENU, inspection", home_enu_m_.x, home_enu_m_.y,
+                        home_enu_m_.z);
+        } else {
+          std::snprintf(text, sizeof text, "mission: home at (%.2f, %.2f, %.2f) ENU, %zu waypoints", home_enu_m_.x,
+                        home_enu_m_.y, home_enu_m_.z, config_.waypoint_count);
+        }
         note(now_us, log::Severity::kInfo, text);
       }
       enter(px4 ? MissionPhase::kArm : MissionPhase::kGuided, now_us);
@@ -223,6 +251,10 @@ void WaypointMission::step(exec::TimeUs now_us) {
       }
       return;
     case MissionPhase::kFly: {
+      if (legMode()) {
+        flyLeg(now_us);
+        return;
+      }
       const Vec3 t = target(index_);
       moveCarrot(t, dt_s);
       if (distance(v.pos_enu_m, t) <= config_.tolerance_m) {
@@ -245,12 +277,40 @@ void WaypointMission::step(exec::TimeUs now_us) {
       }
       enter(MissionPhase::kReturn, now_us);
       return;
-    case MissionPhase::kReturn:
-      if (ticket_ == mavlink::kNoTicket) ticket_ = config_.home_return ? link_.returnToLaunch() : link_.land();
-      if (ticket_ != mavlink::kNoTicket && commandDone(now_us, config_.home_return ? "RTL" : "land", failed)) {
+    case MissionPhase::kSettle:
+      if (config_.legs != nullptr) config_.legs->observe(view(now_us));
+      if (now_us >= hold_until_us_) capture(now_us);
+      return;
+    case MissionPhase::kLinkLost:
+      if (link_.up()) {
+        note(now_us, log::Severity::kWarning, "mission: link regained; holding, then returning home");
+        holdAt(v.pos_enu_m);
+        link_.setStreaming(true);
+        hold_until_us_ = now_us + config_.link_loss_hold_us;
+        enter(MissionPhase::kLinkHold, now_us);
+      } else if (now_us - phase_since_us_ > kLinkLostGiveUpUs) {
+        abort(now_us, "autopilot link lost for 60 s; its failsafe is in charge");
+      }
+      return;
+    case MissionPhase::kLinkHold:
+      if (!link_.up()) {
+        enter(MissionPhase::kLinkLost, now_us);
+        return;
+      }
+      if (now_us >= hold_until_us_) {
+        land_here_ = false;
+        enter(MissionPhase::kReturn, now_us);
+      }
+      return;
+    case MissionPhase::kReturn: {
+      // After a leg source that brought the vehicle back to the take-off point: land there.
+      const bool rtl = config_.home_return && !land_here_;
+      if (ticket_ == mavlink::kNoTicket) ticket_ = rtl ? link_.returnToLaunch() : link_.land();
+      if (ticket_ != mavlink::kNoTicket && commandDone(now_us, rtl ? "RTL" : "land", failed)) {
         enter(MissionPhase::kLanding, now_us);
       }
       return;
+    }
     case MissionPhase::kLanding:
       if (v.mode == FlightMode::kRtl || v.mode == FlightMode::kLand) link_.setStreaming(false);
       if (!v.armed) {
@@ -260,6 +320,107 @@ void WaypointMission::step(exec::TimeUs now_us) {
       }
       return;
   }
+}
+
+mission::VehicleView WaypointMission::view(exec::TimeUs now_us) const {
+  const mavlink::VehicleState& v = link_.vehicle();
+  mission::VehicleView out;
+  out.t_s = static_cast<double>(now_us) * 1e-6;
+  out.position_enu_m = Eigen::Vector3d(v.pos_enu_m.x, v.pos_enu_m.y, v.pos_enu_m.z);
+  out.yaw_enu_rad = v.yaw_valid ? v.yaw_enu_rad : yaw_enu_rad_;
+  out.home_enu_m = Eigen::Vector3d(home_enu_m_.x, home_enu_m_.y, home_enu_m_.z);
+  out.takeoff_enu_m = out.home_enu_m + Eigen::Vector3d(0, 0, config_.takeoff_altitude_m);
+  return out;
+}
+
+void WaypointMission::startLeg(exec::TimeUs now_us) {
+  motion::Vec3 pts[mission::kMaxLegPoints];
+  const std::int32_t n = leg_.point_count;
+  for (std::int32_t i = 0; i < n; ++i) pts[i] = {leg_.points_enu_m[i].x(), leg_.points_enu_m[i].y(), leg_.points_enu_m[i].z()};
+  motion::KinematicLimits limits;
+  limits.max_speed_m_s = config_.max_speed_m_s;
+  limits.max_accel_m_s2 = config_.max_accel_m_s2;
+  const motion::TrajectoryStatus st = trajectory_.build({pts, static_cast<std::size_t>(n)}, limits);
+  if (st != motion::TrajectoryStatus::kOk) {
+    char text[128];
+    std::snprintf(text, sizeof text, "mission: leg refused (%s, %d points); asking again", motion::toString(st), n);
+    note(now_us, log::Severity::kWarning, text);
+    config_.legs->onLegAborted(view(now_us));
+    return;
+  }
+  leg_active_ = true;
+  leg_start_us_ = now_us;
+  yaw_enu_rad_ = leg_.stop.yaw_enu_rad;
+  ++counters_.legs;
+  if (config_.gimbal && leg_.stop.capture) (void)link_.pointGimbal(leg_.stop.gimbal_pitch_rad);
+}
+
+void WaypointMission::flyLeg(exec::TimeUs now_us) {
+  const mavlink::VehicleState& v = link_.vehicle();
+  mission::LegSource& source = *config_.legs;
+  const mission::VehicleView here = view(now_us);
+  source.observe(here);
+  if (!leg_active_) {
+    switch (source.nextLeg(here, leg_)) {
+      case mission::LegRequest::kLeg: startLeg(now_us); break;
+      case mission::LegRequest::kWait:
+        ++counters_.plan_waits;
+        link_.setSetpoint({carrot_enu_m_, {}, yaw_enu_rad_});
+        return;
+      case mission::LegRequest::kFinished:
+        land_here_ = source.homeReached();
+        note(now_us, log::Severity::kInfo,
+             land_here_ ? "mission: inspection finished, back at the take-off point: landing"
+                        : "mission: inspection finished: returning home");
+        enter(MissionPhase::kReturn, now_us);
+        return;
+    }
+    if (!leg_active_) return;
+  }
+  const double t_s = static_cast<double>(now_us - leg_start_us_) * 1e-6;
+  const motion::TrajectorySample s = trajectory_.sample(t_s);
+  carrot_enu_m_ = {s.p_m.x, s.p_m.y, s.p_m.z};
+  link_.setSetpoint({carrot_enu_m_, {s.v_m_s.x, s.v_m_s.y, s.v_m_s.z}, yaw_enu_rad_});
+  if (!s.finished) return;
+  const Vec3 stop{leg_.stop.position_enu_m.x(), leg_.stop.position_enu_m.y(), leg_.stop.position_enu_m.z()};
+  const double yaw_error = v.yaw_valid ? std::fabs(wrapAngle(v.yaw_enu_rad - yaw_enu_rad_)) : 0.0;
+  const bool there = distance(v.pos_enu_m, stop) <= (leg_.stop.capture ? config_.capture_tolerance_m : config_.tolerance_m);
+  if (there && (!leg_.stop.capture || yaw_error <= config_.capture_yaw_tolerance_rad)) {
+    if (leg_.stop.capture) {
+      hold_until_us_ = now_us + config_.capture_settle_us;
+      phase_ = MissionPhase::kSettle;  // quietly (one per picture)
+      phase_since_us_ = now_us;
+    } else {
+      leg_active_ = false;
+      ++counters_.legs_completed;
+    }
+    return;
+  }
+  if (now_us - leg_start_us_ > static_cast<exec::TimeUs>(trajectory_.durationS() * 1e6) + kLegSlackUs) {
+    ++counters_.leg_timeouts;
+    leg_active_ = false;
+    note(now_us, log::Severity::kWarning, "mission: leg timed out short of its stop; asking for another");
+    source.onLegAborted(here);
+  }
+}
+
+void WaypointMission::capture(exec::TimeUs now_us) {
+  const mavlink::VehicleState& v = link_.vehicle();
+  (void)link_.triggerCamera();
+  ++counters_.captures;
+  mission::CaptureReport c;
+  c.index = capture_index_++;
+  c.t_s = static_cast<double>(now_us) * 1e-6;
+  c.position_enu_m = Eigen::Vector3d(v.pos_enu_m.x, v.pos_enu_m.y, v.pos_enu_m.z);
+  c.yaw_enu_rad = v.yaw_valid ? v.yaw_enu_rad : yaw_enu_rad_;
+  c.gimbal_pitch_rad = config_.gimbal ? leg_.stop.gimbal_pitch_rad : config_.camera_pitch_rad;
+  c.axis_enu = Eigen::Vector3d(std::cos(c.gimbal_pitch_rad) * std::cos(c.yaw_enu_rad),
+                               std::cos(c.gimbal_pitch_rad) * std::sin(c.yaw_enu_rad), std::sin(c.gimbal_pitch_rad));
+  config_.legs->onCapture(c);
+  leg_active_ = false;
+  ++counters_.legs_completed;
+  phase_ = MissionPhase::kFly;  // quietly: one phase change per picture would flood the log
+  phase_since_us_ = now_us;
 }
 
 }  // namespace gatsbi::firmware

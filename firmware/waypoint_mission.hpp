@@ -1,8 +1,21 @@
 #pragma once
-// The bench's fixed-route mission (mission.waypoints): take off to vehicle.takeoff_altitude_m,
-// fly the ENU waypoints (relative to where the vehicle armed) in order, hold briefly at each,
-// then RTL (mission.home_return) or land. Everything goes through the AutopilotLink; this class
-// only decides what to ask for next, so it runs the same on the bench, in SITL and in tests.
+// The mission executive: arming, take-off, the flight itself and the way down. It flies either
+//  - a fixed route (mission.waypoints, the bench's test mission): the ENU waypoints relative to
+//    where the vehicle armed, in order, holding briefly at each, then RTL or land; or
+//  - legs from a mission::LegSource (the inspection planner, or a precomputed SITL route): each
+//    leg's collision-free polyline is time-parameterised (core/motion/trajectory.hpp, the vehicle's
+//    speed and acceleration limits) and streamed as setpoints with the stop's heading; the gimbal
+//    is pointed at the start of the leg; at the stop, once within mission.capture_tolerance_m and
+//    the heading tolerance, the vehicle holds for mission.capture_settle_s, the camera is
+//    triggered and the capture (the pose it was taken from) goes back to the source. When the
+//    source has nothing left it has usually brought the vehicle home: then LAND, else RTL.
+// Everything goes through the AutopilotLink; this class only decides what to ask for next, so it
+// runs the same on the bench, in SITL and in tests.
+//
+// Failsafe: a lost link during the flight enters link_lost (nothing can be commanded; the
+// autopilot's own offboard-loss failsafe holds or returns). If the link comes back, the executive
+// holds where the vehicle is for mission.link_loss_hold_s and then returns home (RTL); it does
+// not resume the inspection on its own. A link that stays lost for 60 s ends the mission (aborted).
 //
 // PX4:       arm → NAV_TAKEOFF → climb (setpoints already streaming, holding the take-off point)
 //            → OFFBOARD once the link says the stream has run ≥ 1 s → waypoints → RTL / LAND.
@@ -18,6 +31,8 @@
 #include "core/exec/clock.hpp"
 #include "core/exec/scheduler.hpp"
 #include "core/log/writer.hpp"
+#include "core/mission/leg_source.hpp"
+#include "core/motion/trajectory.hpp"
 #include "drivers/mavlink/link.hpp"
 
 namespace gatsbi::firmware {
@@ -32,6 +47,15 @@ struct MissionConfig {
   double max_speed_m_s = 2.0;
   std::array<mavlink::Vec3, kMaxMissionWaypoints> waypoints_enu_m{};  // from home
   std::size_t waypoint_count = 0;
+  // Leg mode (waypoint_count == 0 and a source): where the legs come from.
+  mission::LegSource* legs = nullptr;
+  double max_accel_m_s2 = 1.0;
+  double capture_tolerance_m = 0.15;
+  double capture_yaw_tolerance_rad = 0.035;
+  exec::TimeUs capture_settle_us = 300'000;
+  exec::TimeUs link_loss_hold_us = 5'000'000;
+  bool gimbal = false;           // point the gimbal at each stop's pitch (else the camera's pitch is fixed)
+  double camera_pitch_rad = 0.0;  // fixed mounts: the optical axis' pitch
 };
 
 enum class MissionPhase : std::uint8_t {
@@ -44,6 +68,9 @@ enum class MissionPhase : std::uint8_t {
   kOffboard,     // PX4: asking for OFFBOARD once the stream has run long enough
   kFly,
   kHold,
+  kSettle,       // at a stop: holding before the picture
+  kLinkLost,     // the autopilot link is down: the autopilot's failsafe is in charge
+  kLinkHold,     // the link came back: holding before returning home
   kReturn,       // RTL or LAND requested
   kLanding,
   kDone,
@@ -56,6 +83,12 @@ struct MissionCounters {
   std::uint64_t waypoints_reached = 0;
   std::uint64_t command_failures = 0;
   std::uint64_t offboard_waits = 0;  // runs in which the link refused OFFBOARD for want of stream
+  std::uint64_t legs = 0;            // legs started
+  std::uint64_t legs_completed = 0;
+  std::uint64_t leg_timeouts = 0;    // legs given up (the vehicle did not reach the stop in time)
+  std::uint64_t captures = 0;        // camera triggers
+  std::uint64_t plan_waits = 0;      // steps spent holding for the planner
+  std::uint64_t link_losses = 0;
 };
 
 class WaypointMission {
@@ -66,6 +99,12 @@ class WaypointMission {
   void step(exec::TimeUs now_us);
 
   MissionPhase phase() const { return phase_; }
+  bool legMode() const { return config_.waypoint_count == 0 && config_.legs != nullptr; }
+  // Leg mode: where the legs come from (before the mission starts; ignored with waypoints).
+  void setLegSource(mission::LegSource* source) {
+    config_.legs = source;
+    if (phase_ == MissionPhase::kIdle && legMode()) phase_ = MissionPhase::kWaitLink;
+  }
   std::size_t waypointIndex() const { return index_; }
   const mavlink::Vec3& homeEnu() const { return home_enu_m_; }
   const MissionCounters& counters() const { return counters_; }
@@ -78,6 +117,10 @@ class WaypointMission {
   void holdAt(const mavlink::Vec3& pos_enu_m);
   void moveCarrot(const mavlink::Vec3& target_enu_m, double dt_s);
   mavlink::Vec3 target(std::size_t i) const;
+  mission::VehicleView view(exec::TimeUs now_us) const;
+  void flyLeg(exec::TimeUs now_us);
+  void startLeg(exec::TimeUs now_us);
+  void capture(exec::TimeUs now_us);
   void note(exec::TimeUs now_us, log::Severity severity, const char* text);
 
   MissionConfig config_;
@@ -98,6 +141,14 @@ class WaypointMission {
   bool seen_takeoff_mode_ = false;
   int offboard_rejections_ = 0;
   exec::TimeUs retry_at_us_ = 0;
+  // Leg mode.
+  mission::Leg leg_;
+  motion::Trajectory trajectory_{mission::kMaxLegPoints};
+  bool leg_active_ = false;
+  exec::TimeUs leg_start_us_ = 0;
+  MissionPhase lost_in_ = MissionPhase::kIdle;
+  std::int32_t capture_index_ = 0;
+  bool land_here_ = false;
   MissionCounters counters_{};
 };
 

@@ -1,0 +1,682 @@
+#include "core/mission/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace gatsbi::mission {
+namespace {
+
+motion::Vec3 toMotion(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+Eigen::Vector3d toEigen(const motion::Vec3& p) { return {p.x, p.y, p.z}; }
+
+gtsp::Capacity capacityFor(const PlannerSettings& s) {
+  gtsp::Capacity c;
+  c.max_vertices = std::max<std::int32_t>(s.max_gtsp_vertices, 16);
+  c.max_clusters = static_cast<std::int32_t>(inspect::normalizedConfig(s.candidates).max_voxels) + 1;
+  c.max_memberships = c.max_vertices * 24;
+  return c;
+}
+
+gtsp::SolverConfig solverConfigFor(const PlannerSettings& s) {
+  gtsp::SolverConfig c = s.solver;
+  c.capacity = capacityFor(s);
+  return c;
+}
+
+// The 26 unit directions of the voxel neighbourhood, axis directions first (deterministic order).
+struct Directions {
+  Eigen::Vector3d d[26];
+  Directions() {
+    int n = 0;
+    for (int pass = 1; pass <= 3; ++pass) {
+      for (int x = -1; x <= 1; ++x)
+        for (int y = -1; y <= 1; ++y)
+          for (int z = -1; z <= 1; ++z) {
+            const int nz = (x != 0) + (y != 0) + (z != 0);
+            if (nz != pass) continue;
+            d[n++] = Eigen::Vector3d(x, y, z).normalized();
+          }
+    }
+  }
+};
+const Directions kDirections;
+
+// Frontier searches in a row that found nothing reachable before the mission is declared over.
+constexpr std::int32_t kFrontierPatience = 15;
+// Leg plans one frontier search may make (each bounded by the leg budget).
+constexpr std::int32_t kFrontierPlansPerStep = 4;
+
+double yawTowards(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double fallback) {
+  const Eigen::Vector3d d = to - from;
+  if (std::hypot(d.x(), d.y()) < 1e-6) return fallback;
+  return std::atan2(d.y(), d.x());
+}
+
+}  // namespace
+
+std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m) {
+  if (checker.pointFree(p)) return p;
+  for (double d = 0.1; d <= max_m + 1e-9; d += 0.1) {
+    for (const Eigen::Vector3d& dir : kDirections.d) {
+      const motion::Vec3 q{p.x + dir.x() * d, p.y + dir.y() * d, p.z + dir.z() * d};
+      if (checker.pointFree(q)) return q;
+    }
+  }
+  return std::nullopt;
+}
+
+motion::LegPlan EscapingLegPlanner::planLeg(const motion::Vec3& from_m, const motion::Vec3& to_m, exec::Budget& budget) {
+  const std::optional<motion::Vec3> from = escapePoint(checker_, from_m);
+  return inner_.planLeg(from ? *from : from_m, to_m, budget);
+}
+
+std::string_view toString(Stage s) {
+  switch (s) {
+    case Stage::kIdle: return "idle";
+    case Stage::kGenerate: return "generate";
+    case Stage::kBuild: return "build";
+    case Stage::kSolve: return "solve";
+    case Stage::kSnapshot: return "snapshot";
+    case Stage::kLazy: return "lazy";
+    case Stage::kTour: return "tour";
+    case Stage::kFrontier: return "frontier";
+    case Stage::kHome: return "home";
+    case Stage::kFinished: return "finished";
+  }
+  return "?";
+}
+
+void FlownSpace::add(const Eigen::Vector3d& p) {
+  if (!p.allFinite()) return;
+  if (last_valid_ && (p - last_).squaredNorm() < 0.04) return;  // moved < 0.2 m: nothing new
+  last_ = p;
+  last_valid_ = true;
+  const double r = radius_m_;
+  const auto lo = map::indexAt(p - Eigen::Vector3d::Constant(r), res_m_);
+  const auto hi = map::indexAt(p + Eigen::Vector3d::Constant(r), res_m_);
+  if (!lo || !hi) return;
+  for (std::int32_t i = lo->i; i <= hi->i; ++i)
+    for (std::int32_t j = lo->j; j <= hi->j; ++j)
+      for (std::int32_t k = lo->k; k <= hi->k; ++k) {
+        const map::VoxelIndex v{i, j, k};
+        const Eigen::Vector3d mn = map::minCornerOf(v, res_m_);
+        const Eigen::Vector3d q = p.cwiseMax(mn).cwiseMin(mn + Eigen::Vector3d::Constant(res_m_));
+        if ((q - p).squaredNorm() <= r * r) keys_.insert(inspect::positionKey(v));
+      }
+}
+
+InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::SemanticMap& map, const exec::Clock* wall_clock)
+    : settings_(settings),
+      map_(map),
+      wall_clock_(wall_clock),
+      flown_(settings.flown_capacity, map.resolutionM(), settings.candidates.clearance_m + 0.05),
+      occupancy_(map, &flown_),
+      generator_(settings.candidates),
+      builder_(capacityFor(settings), settings.candidates),
+      instance_(capacityFor(settings)),
+      solver_(settings.reduction == inspect::Reduction::kCovering
+                  ? std::unique_ptr<gtsp::TourSolver>(std::make_unique<gtsp::CoverSolver>(solverConfigFor(settings)))
+                  : std::unique_ptr<gtsp::TourSolver>(std::make_unique<gtsp::Solver>(solverConfigFor(settings)))),
+      checker_(settings.checker),
+      leg_planner_(settings.legs, checker_, nullptr),
+      lazy_(settings.lazy, nullptr),
+      escaping_(leg_planner_, checker_),
+      book_(settings.book),
+      blacklist_(1 << 14),
+      frontier_tried_(1 << 15) {
+  viewpoint_scratch_.resize(static_cast<std::size_t>(capacityFor(settings).max_vertices));
+  tour_.reserve(viewpoint_scratch_.size());
+  tour_voxel_index_.reserve(viewpoint_scratch_.size() * 8);
+  capture_queue_.resize(256);
+  served_voxels_.reserve(4096);
+  infra_scratch_.reserve(static_cast<std::size_t>(inspect::normalizedConfig(settings.candidates).max_voxels) * 4);
+  uninspectable_.reserve(settings.max_uninspectable);
+  iterations_.reserve(4096);
+  finish_reason_.reserve(128);
+}
+
+InspectionPlanner::~InspectionPlanner() = default;
+
+std::size_t InspectionPlanner::memoryBytes() const {
+  return generator_.memoryBytes() + static_cast<std::size_t>(capacityFor(settings_).max_vertices) *
+                                        static_cast<std::size_t>(capacityFor(settings_).max_vertices) * sizeof(gtsp::Cost) * 2 +
+         static_cast<std::size_t>(settings_.checker.max_cells) * 2;
+}
+
+bool InspectionPlanner::inBounds(const Eigen::Vector3d& p) const {
+  return (p.array() >= bounds_min_enu_m_.array()).all() && (p.array() <= bounds_max_enu_m_.array()).all();
+}
+
+void InspectionPlanner::observeVehicle(const VehicleView& v) {
+  vehicle_ = v;
+  have_vehicle_ = true;
+  const double rad = settings_.geofence_radius_m;
+  bounds_min_enu_m_ = Eigen::Vector3d(v.home_enu_m.x() - rad, v.home_enu_m.y() - rad, settings_.ground_z_m);
+  bounds_max_enu_m_ = Eigen::Vector3d(v.home_enu_m.x() + rad, v.home_enu_m.y() + rad, v.home_enu_m.z() + settings_.geofence_max_altitude_m);
+  if (mission_start_s_ < 0) mission_start_s_ = v.t_s;
+  flown_.add(v.position_enu_m);
+}
+
+LegRequest InspectionPlanner::nextLeg(const VehicleView& vehicle, Leg& out) {
+  observeVehicle(vehicle);
+  if (leg_ready_) {
+    out = pending_leg_;
+    leg_ready_ = false;
+    leg_wanted_ = false;
+    ++counters_.legs;
+    if (going_home_) {
+      home_reached_ = true;
+      going_home_ = false;
+    }
+    return LegRequest::kLeg;
+  }
+  if (stage_ == Stage::kFinished) return LegRequest::kFinished;
+  leg_wanted_ = true;
+  return LegRequest::kWait;
+}
+
+void InspectionPlanner::onCapture(const CaptureReport& c) {
+  ++counters_.captures;
+  if (capture_n_ >= capture_queue_.size()) {
+    ++counters_.capture_queue_overflow;
+    return;
+  }
+  inspect::Capture& q = capture_queue_[capture_n_++];
+  q.t_s = c.t_s;
+  q.position_enu_m = c.position_enu_m;
+  q.axis_enu = c.axis_enu;
+  q.image_id = static_cast<std::uint32_t>(c.index);
+}
+
+void InspectionPlanner::onLegAborted(const VehicleView& vehicle) {
+  observeVehicle(vehicle);
+  leg_ready_ = false;
+  if (stage_ == Stage::kTour) stage_ = Stage::kIdle;  // replan from where it is
+}
+
+void InspectionPlanner::processCaptures(exec::Budget& budget) {
+  if (capture_n_ == 0 || mapFrozen()) return;
+  const std::size_t done = book_.processCaptures(map_, {capture_queue_.data(), capture_n_}, budget);
+  if (done > 0 && !served_voxels_.empty()) {
+    counters_.planned_voxels += served_voxels_.size();
+    for (const map::VoxelIndex& v : served_voxels_)
+      if (map_.label(v) == map::Label::kInfraInspected) ++counters_.planned_voxels_hit;
+    served_voxels_.clear();
+  }
+  // processCaptures numbers captures in order; keep the rest queued.
+  std::copy(capture_queue_.begin() + static_cast<std::ptrdiff_t>(done), capture_queue_.begin() + static_cast<std::ptrdiff_t>(capture_n_),
+            capture_queue_.begin());
+  capture_n_ -= done;
+}
+
+void InspectionPlanner::step(exec::Budget& budget) {
+  const exec::TimeUs w0 = wall_clock_ != nullptr ? wall_clock_->nowUs() : 0;
+  const Stage stage_at_start = stage_;
+  processCaptures(budget);
+  if (have_vehicle_ && stage_ != Stage::kFinished && stage_ != Stage::kHome && mission_start_s_ >= 0 &&
+      vehicle_.t_s - mission_start_s_ > settings_.max_duration_s && !mapFrozen()) {
+    finish("mission time limit reached");
+  }
+  // While an iteration computes, the vehicle keeps flying the previous tour.
+  const bool computing = stage_ == Stage::kGenerate || stage_ == Stage::kBuild || stage_ == Stage::kSolve ||
+                         stage_ == Stage::kSnapshot || stage_ == Stage::kLazy;
+  if (computing && leg_wanted_ && !leg_ready_ && tour_next_ < tour_.size()) serveTourLeg(budget);
+  switch (stage_) {
+    case Stage::kIdle:
+      if (leg_wanted_ && !leg_ready_ && have_vehicle_ && vehicle_.t_s >= retry_at_s_)
+        beginIteration(settings_.mode == PlannerMode::kFrontier);
+      break;
+    case Stage::kGenerate:
+      if (generator_.step(budget) == inspect::GeneratorPhase::kDone) stage_ = Stage::kBuild;
+      break;
+    case Stage::kBuild: stepBuild(); break;
+    case Stage::kSolve: {
+      const std::uint64_t left = settings_.gtsp_work_units > solve_work_ ? settings_.gtsp_work_units - solve_work_ : 0;
+      exec::Budget slice = budget.slice(left, exec::Budget::kNoDeadline);
+      const gtsp::SolveResult r = solver_->solve(slice);
+      budget.charge(slice.workUsed());
+      solve_work_ += std::max<std::uint64_t>(slice.workUsed(), 1);
+      if (r.status != gtsp::Status::kOk) {
+        ++counters_.build_failures;
+        stage_ = Stage::kFrontier;
+        frontier_iteration_ = true;
+      } else if (solve_work_ >= settings_.gtsp_work_units) {
+        stage_ = Stage::kSnapshot;
+      }
+      break;
+    }
+    case Stage::kSnapshot: stepSnapshot(); break;
+    case Stage::kLazy: stepLazy(budget); break;
+    case Stage::kTour:
+      if (leg_wanted_ && !leg_ready_) {
+        stepTourLeg(budget);
+      } else if (!leg_wanted_ && vehicle_.t_s - iteration_start_s_ >= settings_.replan_period_s) {
+        // Receding horizon: plan the next iteration while the vehicle flies its current leg.
+        beginIteration(false);
+      }
+      break;
+    case Stage::kFrontier:
+      if (leg_wanted_ && !leg_ready_) stepFrontier(budget);
+      break;
+    case Stage::kHome:
+      if (leg_wanted_ && !leg_ready_) stepHome(budget);
+      break;
+    case Stage::kFinished: break;
+  }
+  if (wall_clock_ != nullptr) {
+    const double dt = static_cast<double>(wall_clock_->nowUs() - w0) * 1e-6;
+    iteration_wall_s_ += dt;
+    total_compute_s_ += dt;
+    if (!iterations_.empty()) {
+      iterations_.back().compute_s = iteration_wall_s_;
+      iterations_.back().stage_s[static_cast<int>(stage_at_start)] += dt;
+    }
+    max_iteration_s_ = std::max(max_iteration_s_, iteration_wall_s_);
+  }
+}
+
+void InspectionPlanner::beginIteration(bool frontier) {
+  ++counters_.iterations;
+  IterationRecord rec;
+  rec.index = static_cast<std::int32_t>(counters_.iterations);
+  rec.t_start_s = vehicle_.t_s;
+  rec.frontier = frontier;
+  if (iterations_.size() < iterations_.capacity()) iterations_.push_back(rec);
+  iteration_wall_s_ = 0.0;
+  iteration_start_s_ = vehicle_.t_s;
+  frontier_iteration_ = frontier;
+  if (frontier) {
+    tour_.clear();
+    tour_next_ = 0;
+    stage_ = Stage::kFrontier;
+    return;
+  }
+  map_.setVehiclePosition(vehicle_.position_enu_m);
+  if (generator_.begin(map_, vehicle_.position_enu_m, &blacklist_) != inspect::BeginStatus::kOk) {
+    ++counters_.build_failures;
+    finish("viewpoint generator refused its configuration");
+    return;
+  }
+  stage_ = Stage::kGenerate;
+}
+
+void InspectionPlanner::stepBuild() {
+  const inspect::BuildReport r =
+      builder_.build(generator_, vehicle_.position_enu_m, {settings_.reduction, true}, instance_);
+  if (!iterations_.empty()) {
+    IterationRecord& rec = iterations_.back();
+    rec.bn_voxels = static_cast<std::int32_t>(generator_.voxels().size());
+    rec.clusters = r.clusters;
+    rec.vertices = r.vertices;
+    rec.uninspectable_voxels = r.uninspectable_voxels;
+    rec.pending_voxels = r.pending_voxels;
+    rec.deferred_voxels = r.deferred_voxels;
+  }
+  if (r.status == inspect::BuildStatus::kOk && r.clusters > 0) {
+    solver_->reseed(settings_.solver.seed + counters_.iterations);
+    if (solver_->load(instance_) == gtsp::Status::kOk) {
+      solve_work_ = 0;
+      stage_ = Stage::kSolve;
+      return;
+    }
+    ++counters_.build_failures;
+  } else if (r.status != inspect::BuildStatus::kNothingToInspect) {
+    ++counters_.build_failures;
+  }
+  // Nothing with a viewpoint: explore (the frontier search decides whether the mission is over).
+  stage_ = Stage::kFrontier;
+  frontier_iteration_ = true;
+  if (!iterations_.empty()) iterations_.back().frontier = true;
+}
+
+bool InspectionPlanner::prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds) {
+  Eigen::Vector3d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
+  if (whole_bounds) {
+    lo = bounds_min_enu_m_;
+    hi = bounds_max_enu_m_;
+  } else {
+    for (const TourStop& s : tour_) {
+      lo = lo.cwiseMin(s.position_enu_m);
+      hi = hi.cwiseMax(s.position_enu_m);
+    }
+    lo -= Eigen::Vector3d::Constant(settings_.snapshot_margin_m);
+    hi += Eigen::Vector3d::Constant(settings_.snapshot_margin_m);
+    lo = lo.cwiseMax(bounds_min_enu_m_);
+    hi = hi.cwiseMin(bounds_max_enu_m_);
+  }
+  motion::Aabb box{toMotion(lo), toMotion(hi)};
+  if (!box.valid()) {
+    ++counters_.snapshot_failures;
+    return false;
+  }
+  // Shrink (around the pair's midpoint) until it fits the checker's capacity.
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    const motion::CheckerStatus s = checker_.prepare(occupancy_, box);
+    if (s == motion::CheckerStatus::kOk) return true;
+    if (s != motion::CheckerStatus::kRegionTooLarge) break;
+    const motion::Vec3 mid = (box.min_m + box.max_m) * 0.5;
+    const motion::Vec3 half = (box.max_m - box.min_m) * 0.5 * 0.8;
+    const motion::Vec3 pa = toMotion(a.cwiseMin(b)), pb = toMotion(a.cwiseMax(b));
+    box.min_m = {std::min(mid.x - half.x, pa.x - 2.0), std::min(mid.y - half.y, pa.y - 2.0), std::min(mid.z - half.z, pa.z - 2.0)};
+    box.max_m = {std::max(mid.x + half.x, pb.x + 2.0), std::max(mid.y + half.y, pb.y + 2.0), std::max(mid.z + half.z, pb.z + 2.0)};
+  }
+  ++counters_.snapshot_failures;
+  return false;
+}
+
+void InspectionPlanner::stepSnapshot() {
+  loadTour();  // the tour's stops bound the snapshot
+  if (!prepareSnapshot(vehicle_.position_enu_m, vehicle_.position_enu_m, false)) {
+    stage_ = Stage::kTour;  // legs will try their own snapshots
+    return;
+  }
+  stage_ = Stage::kLazy;
+}
+
+void InspectionPlanner::stepLazy(exec::Budget& budget) {
+  exec::Budget b = exec::Budget::work(settings_.lazy_work_units);
+  const motion::LazyResult r = lazy_.run(instance_, *solver_, escaping_, b);
+  budget.charge(b.workUsed());
+  if (!iterations_.empty()) iterations_.back().lazy_rounds = r.rounds;
+  counters_.last_lazy = r.outcome;
+  for (const auto& d : r.decisions)
+    if (d.verdict == motion::LegVerdict::kUpdated) ++counters_.lazy_updates;
+  if (r.outcome == motion::LazyOutcome::kBlacklist) {
+    if (const auto vp = builder_.viewpoint(r.blacklisted); vp && vp->position_key != 0) blacklist_.add(vp->position_key);
+    ++counters_.blacklisted;
+    stage_ = Stage::kIdle;  // a new iteration without it
+    return;
+  }
+  // Accepted, or no verdict within the budget: fly the (possibly re-solved) tour, each leg planned
+  // for real before it is flown.
+  loadTour();
+  stage_ = Stage::kTour;
+}
+
+void InspectionPlanner::loadTour() {
+  const std::span<const gtsp::VertexId> tour = solver_->bestTour();
+  const std::size_t n = builder_.viewpointsOfTour(tour, viewpoint_scratch_);
+  tour_.clear();
+  tour_voxel_index_.clear();
+  const auto pairs = generator_.pairs();
+  const auto faces = generator_.faces();
+  for (std::size_t i = 0; i < n; ++i) {
+    const inspect::Viewpoint& vp = viewpoint_scratch_[i];
+    TourStop s;
+    s.position_enu_m = vp.position_enu_m;
+    s.pose = vp.pose;
+    s.key = vp.position_key;
+    s.voxel_begin = static_cast<std::int32_t>(tour_voxel_index_.size());
+    for (const std::int32_t p : vp.pairs) {
+      if (p < 0 || static_cast<std::size_t>(p) >= pairs.size()) continue;
+      const std::int32_t f = pairs[static_cast<std::size_t>(p)].face;
+      if (f < 0 || static_cast<std::size_t>(f) >= faces.size()) continue;
+      if (tour_voxel_index_.size() < tour_voxel_index_.capacity()) tour_voxel_index_.push_back(faces[static_cast<std::size_t>(f)].ref.voxel);
+    }
+    s.voxel_count = static_cast<std::int32_t>(tour_voxel_index_.size()) - s.voxel_begin;
+    if (tour_.size() < tour_.capacity()) tour_.push_back(s);
+  }
+  tour_next_ = 0;
+  if (!iterations_.empty()) {
+    iterations_.back().tour_viewpoints = static_cast<std::int32_t>(tour_.size());
+    iterations_.back().tour_cost_m = solver_->bestCost();
+  }
+}
+
+bool InspectionPlanner::stopStillUseful(const TourStop& s) const {
+  for (std::int32_t i = 0; i < s.voxel_count; ++i) {
+    if (map_.label(tour_voxel_index_[static_cast<std::size_t>(s.voxel_begin + i)]) == map::Label::kInfraUninspected) return true;
+  }
+  return false;
+}
+
+bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& budget) {
+  const Eigen::Vector3d start = vehicle_.position_enu_m;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const bool inside = checker_.prepared() && checker_.bounds().contains(toMotion(start)) && checker_.bounds().contains(toMotion(goal));
+    if (attempt == 1 || !inside) {
+      if (!prepareSnapshot(start, goal, false)) return false;
+    }
+    const std::optional<motion::Vec3> from = escapePoint(checker_, toMotion(start));
+    if (!from) continue;  // boxed in by the snapshot: a fresh one may see more
+    exec::Budget b = exec::Budget::work(settings_.leg_work_units);
+    const motion::PlannerResult r = leg_planner_.plan(*from, toMotion(goal), b);
+    budget.charge(b.workUsed());
+    if (!motion::hasPath(r.status) && (r.status == motion::PlanStatus::kNoPathWithinBudget || r.status == motion::PlanStatus::kPoolExhausted)) {
+      break;  // a fresh snapshot would not change that
+    }
+    if (motion::hasPath(r.status)) {
+      pending_leg_.point_count = 0;
+      pending_leg_.push(start);
+      if (toEigen(*from) != start) {
+        pending_leg_.push(toEigen(*from));
+        ++counters_.escapes;
+      }
+      const auto path = leg_planner_.path();
+      for (std::size_t i = 1; i < path.size(); ++i) {
+        if (!pending_leg_.push(toEigen(path[i]))) return false;
+      }
+      if (pending_leg_.point_count < 2) pending_leg_.push(goal);
+      return true;
+    }
+  }
+  ++counters_.leg_plan_failures;
+  counters_.last_leg_failure = leg_planner_.last().status;
+  return false;
+}
+
+void InspectionPlanner::stepTourLeg(exec::Budget& budget) {
+  const bool period_over = vehicle_.t_s - iteration_start_s_ >= settings_.replan_period_s;
+  while (tour_next_ < tour_.size() && !stopStillUseful(tour_[tour_next_])) {
+    ++counters_.viewpoints_skipped;
+    ++tour_next_;
+  }
+  if (tour_next_ >= tour_.size() || (period_over && tour_next_ > 0)) {
+    stage_ = Stage::kIdle;  // replan (the next step begins an iteration)
+    return;
+  }
+  serveTourLeg(budget);
+}
+
+void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
+  while (tour_next_ < tour_.size() && !stopStillUseful(tour_[tour_next_])) {
+    ++counters_.viewpoints_skipped;
+    ++tour_next_;
+  }
+  if (tour_next_ >= tour_.size()) return;
+  const TourStop& s = tour_[tour_next_++];
+  if (planLegTo(s.position_enu_m, budget)) {
+    served_voxels_.clear();
+    for (std::int32_t i = 0; i < s.voxel_count; ++i) {
+      const map::VoxelIndex v = tour_voxel_index_[static_cast<std::size_t>(s.voxel_begin + i)];
+      if (map_.label(v) == map::Label::kInfraUninspected && served_voxels_.size() < served_voxels_.capacity()) served_voxels_.push_back(v);
+    }
+    pending_leg_.stop.position_enu_m = s.position_enu_m;
+    pending_leg_.stop.yaw_enu_rad = s.pose.yaw_enu_rad;
+    pending_leg_.stop.gimbal_pitch_rad = s.pose.pitch_rad;
+    pending_leg_.stop.capture = true;
+    leg_ready_ = true;
+    return;
+  }
+  if (s.key != 0) blacklist_.add(s.key);
+  ++counters_.blacklisted;
+}
+
+void InspectionPlanner::stepFrontier(exec::Budget& budget) {
+  const double r = map_.resolutionM();
+  const double clearance = settings_.candidates.clearance_m;
+  // Infrastructure voxels (BN and BI) with a face whose neighbour is not occupied.
+  infra_scratch_.clear();
+  map::InfraQuery q;
+  q.uninspected_only = false;
+  q.require_exposed = true;
+  q.exposure = map::FaceExposure::kNeighbourNotOccupied;
+  q.max_voxels = infra_scratch_.capacity();
+  map_.infrastructureVoxels(q, infra_scratch_);
+  const bool any_infrastructure = !infra_scratch_.empty();
+
+  struct Target {
+    map::VoxelIndex cell;      // the unknown cell
+    map::VoxelIndex surface;   // the infrastructure voxel beside it (or the cell itself)
+    int face = 0;
+    double d2 = 0.0;
+  };
+  // Nearest targets first (bounded list).
+  static constexpr std::size_t kMaxTargets = 256;
+  Target targets[kMaxTargets];
+  std::size_t tn = 0;
+  auto offer = [&](const Target& t) {
+    if (tn < kMaxTargets) {
+      targets[tn++] = t;
+      return;
+    }
+    std::size_t worst = 0;
+    for (std::size_t i = 1; i < tn; ++i)
+      if (targets[i].d2 > targets[worst].d2) worst = i;
+    if (t.d2 < targets[worst].d2) targets[worst] = t;
+  };
+  std::uint64_t work = 0;
+  for (const map::InfraVoxel& v : infra_scratch_) {
+    for (int f = 0; f < 6; ++f) {
+      if ((v.exposed_faces & (1u << f)) == 0) continue;
+      const map::VoxelIndex c = map::neighbour(v.index, f);
+      ++work;
+      if (map_.label(c) != map::Label::kUnknown) continue;
+      const Eigen::Vector3d cc = map::centerOf(c, r);
+      if (!inBounds(cc) || frontier_tried_.contains(inspect::positionKey(c))) continue;
+      bool touches_free = false;
+      for (int g = 0; g < 6 && !touches_free; ++g) touches_free = map_.label(map::neighbour(c, g)) == map::Label::kFree;
+      work += 6;
+      if (!touches_free) continue;
+      offer({c, v.index, f, (cc - vehicle_.position_enu_m).squaredNorm()});
+    }
+  }
+  if (!any_infrastructure) {
+    // Nothing of the structure seen yet: unknown space around the vehicle (rings, nearest first).
+    for (double radius = 6.0; radius <= 24.0; radius += 6.0) {
+      for (int a = 0; a < 16; ++a) {
+        for (const double dz : {0.0, 3.0, -2.0}) {
+          const double th = a * (2.0 * 3.14159265358979323846 / 16.0);
+          const Eigen::Vector3d p = vehicle_.position_enu_m + Eigen::Vector3d(radius * std::cos(th), radius * std::sin(th), dz);
+          const auto c = map::indexAt(p, r);
+          if (!c || !inBounds(p) || map_.label(*c) != map::Label::kUnknown) continue;
+          if (frontier_tried_.contains(inspect::positionKey(*c))) continue;
+          offer({*c, *c, -1, (p - vehicle_.position_enu_m).squaredNorm()});
+        }
+      }
+    }
+  }
+  budget.charge(work);
+  std::sort(targets, targets + tn, [](const Target& a, const Target& b) {
+    if (a.d2 != b.d2) return a.d2 < b.d2;
+    return inspect::positionKey(a.cell) < inspect::positionKey(b.cell);
+  });
+  const inspect::CameraModel& camera = settings_.candidates.camera;
+  const std::int32_t limit = std::min<std::int32_t>(static_cast<std::int32_t>(tn), settings_.max_frontier_targets);
+  std::int32_t plans = 0;
+  for (std::int32_t t = 0; t < limit && plans < kFrontierPlansPerStep; ++t) {
+    const Target& tg = targets[t];
+    ++counters_.frontier_targets_tried;
+    const Eigen::Vector3d target = map::centerOf(tg.cell, r);
+    // Look at the cell from known free space, preferring the side the surface faces.
+    Eigen::Vector3d prefer = tg.face >= 0 ? inspect::faceNormal(static_cast<map::Face>(tg.face)) : Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d best = Eigen::Vector3d::Zero();
+    double best_score = 1e300;
+    for (double d = settings_.frontier_min_m; d <= settings_.frontier_max_m + 1e-9; d += 2.5) {
+      for (const Eigen::Vector3d& dir : kDirections.d) {
+        const Eigen::Vector3d p = target + dir * d;
+        if (!inBounds(p) || p.z() < bounds_min_enu_m_.z() + clearance) continue;
+        const auto pi = map::indexAt(p, r);
+        if (!pi) continue;
+        if (!map_.isKnownFree(p, clearance)) continue;
+        if (!map_.lineOfSight(p, target, tg.cell)) continue;
+        const double score = (p - vehicle_.position_enu_m).norm() - 2.0 * dir.dot(prefer);
+        if (score < best_score) {
+          best_score = score;
+          best = p;
+        }
+      }
+      budget.charge(26 * 8);
+    }
+    if (best_score >= 1e299) continue;  // not visible from mapped free space yet: maybe later
+    ++plans;
+    if (!planLegTo(best, budget)) {
+      frontier_tried_.insert(inspect::positionKey(tg.cell));  // unreachable: do not try again
+      continue;
+    }
+    frontier_tried_.insert(inspect::positionKey(tg.cell));  // visited: never again
+    Stop& stop = pending_leg_.stop;
+    stop.position_enu_m = best;
+    const Eigen::Vector3d look = tg.face >= 0 ? inspect::faceCentre({tg.surface, static_cast<map::Face>(tg.face)}, r) : target;
+    const inspect::CameraPose pose = inspect::aimCamera(camera, best, look);
+    stop.yaw_enu_rad = pose.yaw_enu_rad;
+    stop.gimbal_pitch_rad = pose.pitch_rad;
+    stop.capture = settings_.mode == PlannerMode::kFrontier && tg.face >= 0;
+    leg_ready_ = true;
+    ++counters_.frontier_legs;
+    frontier_failures_in_row_ = 0;
+    stage_ = Stage::kIdle;  // after this leg: a new iteration sees what it revealed
+    return;
+  }
+  // Nothing reachable now. The map grows while the vehicle hovers: look again a little later, and
+  // give up (the mission is over) only after kFrontierPatience searches in a row found nothing.
+  if (tn > 0 && ++frontier_failures_in_row_ < kFrontierPatience) {
+    retry_at_s_ = vehicle_.t_s + 1.0;
+    stage_ = Stage::kIdle;
+    return;
+  }
+  finish(any_infrastructure ? "no uninspected voxel with a viewpoint and no frontier left"
+                            : "no infrastructure found and no frontier left");
+}
+
+void InspectionPlanner::finish(std::string_view reason) {
+  finish_reason_.assign(reason.data(), reason.size());
+  uninspectable_.clear();
+  infra_scratch_.clear();
+  map::InfraQuery q;
+  q.uninspected_only = true;
+  q.require_exposed = false;
+  q.max_voxels = infra_scratch_.capacity();
+  map_.infrastructureVoxels(q, infra_scratch_);
+  for (const auto& v : infra_scratch_) {
+    if (uninspectable_.size() >= uninspectable_.capacity()) break;
+    uninspectable_.push_back(v.index);
+  }
+  tour_.clear();
+  stage_ = Stage::kHome;
+}
+
+void InspectionPlanner::stepHome(exec::Budget& budget) {
+  const Eigen::Vector3d home = vehicle_.takeoff_enu_m;
+  stage_ = Stage::kFinished;
+  if ((vehicle_.position_enu_m - home).norm() < 0.3) {
+    home_reached_ = true;
+    return;
+  }
+  if (planLegTo(home, budget)) {
+    pending_leg_.stop.position_enu_m = home;
+    pending_leg_.stop.yaw_enu_rad = vehicle_.yaw_enu_rad;
+    pending_leg_.stop.gimbal_pitch_rad = 0.0;
+    pending_leg_.stop.capture = false;
+    going_home_ = true;
+    leg_ready_ = true;
+  }
+}
+
+std::size_t InspectionPlanner::describe(std::span<char> out) const {
+  if (out.empty()) return 0;
+  const int n = std::snprintf(
+      out.data(), out.size(),
+      "stage=%.*s iterations=%llu legs=%llu frontier_legs=%llu skipped=%llu blacklisted=%llu lazy_updates=%llu "
+      "leg_failures=%llu captures=%llu booked_faces=%llu uninspectable=%zu finish=\"%s\"",
+      static_cast<int>(toString(stage_).size()), toString(stage_).data(), static_cast<unsigned long long>(counters_.iterations),
+      static_cast<unsigned long long>(counters_.legs), static_cast<unsigned long long>(counters_.frontier_legs),
+      static_cast<unsigned long long>(counters_.viewpoints_skipped), static_cast<unsigned long long>(counters_.blacklisted),
+      static_cast<unsigned long long>(counters_.lazy_updates), static_cast<unsigned long long>(counters_.leg_plan_failures),
+      static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
+      uninspectable_.size(), finish_reason_.c_str());
+  return n < 0 ? 0 : std::min(static_cast<std::size_t>(n), out.size() - 1);
+}
+
+}  // namespace gatsbi::mission

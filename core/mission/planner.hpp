@@ -1,0 +1,261 @@
+#pragma once
+// The GATSBI loop (the paper's Algorithm 1) as an anytime leg source, and the frontier baseline.
+//
+// One iteration: freeze the map (map integration waits), take the BN voxels (V_BN) and generate
+// candidate viewpoints (core/inspect), unfreeze; build the GTSP instance (a cluster per BN voxel,
+// the vehicle as the start of an open path); solve it (anytime, core/gtsp) within the iteration's
+// work budget; snapshot the map for collision checking; evaluate the first leg lazily with RRT*
+// (re-solving while its planned length exceeds DD x Euclidean); hand the legs of the tour to the
+// executive one by one (each planned with RRT* just before it is flown; a viewpoint whose voxels
+// were all inspected meanwhile is skipped); replan after planner.replan_period_s or when the tour
+// ends. Pictures taken are booked (core/inspect/bookkeeping: BN -> BI under the contract's rule).
+//
+// When no BN voxel has a viewpoint (none seen yet, or those seen cannot be looked at from mapped
+// free space), the planner explores: frontier targets are unknown cells next to infrastructure and
+// next to known free space (what hides the rest of the structure), else, when no infrastructure is
+// known at all, unknown space around the vehicle. Each target is tried once. The mission finishes
+// when V_BN is empty and no infrastructure frontier is left, or every remaining BN voxel is proven
+// uninspectable (no candidate, no frontier that could change it); then it flies home (RRT*) and the
+// executive lands. The voxels left uninspectable are listed (uninspectable()).
+//
+// Time: step(budget) is the planner task's body; each call does a slice (generation and solving
+// resume where they stopped; building, the map snapshot, a lazy evaluation and a leg plan are
+// bounded single steps). Iteration budgets are counted in work units (deterministic in SITL and in
+// flight alike). A wall clock, when given, measures each iteration's computation for reports only.
+// Memory: everything is allocated in the constructor for the configured capacities.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "core/exec/budget.hpp"
+#include "core/exec/clock.hpp"
+#include "core/gtsp/instance.hpp"
+#include "core/gtsp/cover_solver.hpp"
+#include "core/gtsp/solver.hpp"
+#include "core/inspect/bookkeeping.hpp"
+#include "core/inspect/gtsp_builder.hpp"
+#include "core/inspect/viewpoints.hpp"
+#include "core/map/semantic_map.hpp"
+#include "core/mission/leg_source.hpp"
+#include "core/mission/map_occupancy.hpp"
+#include "core/motion/collision_checker.hpp"
+#include "core/motion/lazy_edges.hpp"
+#include "core/motion/planner.hpp"
+
+namespace gatsbi::mission {
+
+enum class PlannerMode : std::uint8_t { kGatsbi = 0, kFrontier = 1 };
+
+struct PlannerSettings {
+  PlannerMode mode = PlannerMode::kGatsbi;
+  inspect::CandidateConfig candidates;
+  inspect::BookConfig book;
+  // kCovering (default): a vertex per picture covering every BN voxel it inspects (CoverSolver);
+  // kPaper: the paper's reduction exactly, a vertex per (viewpoint, BN voxel) pair (Solver).
+  inspect::Reduction reduction = inspect::Reduction::kCovering;
+  std::int32_t max_gtsp_vertices = 3000;
+  gtsp::SolverConfig solver;          // capacity filled in from max_gtsp_vertices
+  motion::PlannerConfig legs;         // RRT* + shortcut per leg
+  motion::CheckerConfig checker;
+  motion::LazyConfig lazy;
+  double replan_period_s = 10.0;
+  std::uint64_t gtsp_work_units = 10'000'000;  // per iteration
+  std::uint64_t leg_work_units = 2'000'000;    // per leg plan (RRT* + shortcut)
+  std::uint64_t lazy_work_units = 6'000'000;   // per lazy evaluation
+  // Planning bounds (the geofence around home, known once the vehicle reports it), ENU metres.
+  double geofence_radius_m = 100.0;
+  double geofence_max_altitude_m = 50.0;
+  double ground_z_m = 0.0;
+  double snapshot_margin_m = 12.0;   // collision snapshot: box of vehicle + tour, grown by this
+  double max_duration_s = 3600.0;
+  double frontier_min_m = 3.0;       // distance band of a frontier viewpoint to its target
+  double frontier_max_m = 8.0;
+  std::int32_t max_frontier_targets = 256;  // examined per search, nearest first
+  std::size_t flown_capacity = 1 << 16;
+  std::size_t max_uninspectable = 1 << 14;
+};
+
+enum class Stage : std::uint8_t {
+  kIdle = 0,      // waiting for the executive to ask
+  kGenerate,      // candidates (map frozen)
+  kBuild,
+  kSolve,
+  kSnapshot,
+  kLazy,
+  kTour,          // flying a tour: next leg planned on request
+  kFrontier,      // searching a frontier viewpoint
+  kHome,          // planning the way home
+  kFinished,
+};
+std::string_view toString(Stage s);
+
+struct IterationRecord {
+  std::int32_t index = 0;
+  double t_start_s = 0.0;
+  std::int32_t bn_voxels = 0;
+  std::int32_t clusters = 0;
+  std::int32_t vertices = 0;
+  std::int32_t uninspectable_voxels = 0;
+  double tour_cost_m = 0.0;
+  std::int32_t tour_viewpoints = 0;
+  std::int32_t lazy_rounds = 0;
+  std::int32_t pending_voxels = 0;
+  std::int32_t deferred_voxels = 0;
+  std::uint64_t work_units = 0;
+  double compute_s = 0.0;   // wall clock (when one was given), 0 otherwise
+  double stage_s[10] = {};  // of which per stage (index: Stage)
+  bool frontier = false;
+};
+
+struct PlannerCounters {
+  std::uint64_t iterations = 0;
+  std::uint64_t legs = 0;
+  std::uint64_t frontier_legs = 0;
+  std::uint64_t leg_plan_failures = 0;
+  std::uint64_t viewpoints_skipped = 0;   // already inspected when their turn came
+  std::uint64_t blacklisted = 0;
+  std::uint64_t lazy_updates = 0;         // edges whose cost the lazy evaluation replaced
+  std::uint64_t frontier_targets_tried = 0;
+  std::uint64_t snapshot_failures = 0;
+  std::uint64_t captures = 0;
+  std::uint64_t capture_queue_overflow = 0;
+  std::uint64_t build_failures = 0;
+  std::uint64_t escapes = 0;
+  std::uint64_t planned_voxels = 0;       // BN voxels the stops flown to were planned to inspect
+  std::uint64_t planned_voxels_hit = 0;   // of which inspected by the picture taken there              // legs that began by leaving a blocked start
+  motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed
+  motion::LazyOutcome last_lazy = motion::LazyOutcome::kAccepted;
+};
+
+// The leg planner seen by the lazy edge evaluation: a leg that starts where the vehicle is but
+// where the collision snapshot calls it blocked (it hovers a little off its viewpoint, next to
+// unmapped space) starts at the nearest free point instead (escapePoint()).
+class EscapingLegPlanner final : public motion::LegPlanner {
+ public:
+  EscapingLegPlanner(motion::PointToPointPlanner& inner, const motion::CollisionChecker& checker) : inner_(inner), checker_(checker) {}
+  motion::LegPlan planLeg(const motion::Vec3& from_m, const motion::Vec3& to_m, exec::Budget& budget) override;
+
+ private:
+  motion::PointToPointPlanner& inner_;
+  const motion::CollisionChecker& checker_;
+};
+
+// The nearest point within max_m of p (26 directions, steps of 0.1 m) that the checker calls
+// free; nullopt when there is none. p itself when it is free.
+std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m = 1.5);
+
+class InspectionPlanner final : public LegSource {
+ public:
+  // wall_clock may be null (no compute timing).
+  InspectionPlanner(const PlannerSettings& settings, map::SemanticMap& map, const exec::Clock* wall_clock = nullptr);
+  ~InspectionPlanner() override;
+
+  // --- the planner task ---
+  void step(exec::Budget& budget);
+  // Map integration must not change the map while this is true.
+  bool mapFrozen() const { return stage_ == Stage::kGenerate; }
+  // The executive's position, every frame (also records the flown space).
+  void observeVehicle(const VehicleView& v);
+
+  // --- LegSource (the mission task) ---
+  void observe(const VehicleView& vehicle) override { observeVehicle(vehicle); }
+  LegRequest nextLeg(const VehicleView& vehicle, Leg& out) override;
+  void onCapture(const CaptureReport& capture) override;
+  void onLegAborted(const VehicleView& vehicle) override;
+  bool homeReached() const override { return home_reached_; }
+
+  Stage stage() const { return stage_; }
+  const PlannerCounters& counters() const { return counters_; }
+  std::span<const IterationRecord> iterations() const { return iterations_; }
+  double maxIterationComputeS() const { return max_iteration_s_; }
+  double totalComputeS() const { return total_compute_s_; }
+  const inspect::InspectionBook& book() const { return book_; }
+  // BN voxels left when the mission finished (no viewpoint from any mapped free position).
+  std::span<const map::VoxelIndex> uninspectable() const { return uninspectable_; }
+  std::string_view finishReason() const { return finish_reason_; }
+  // One line for the log: "stage=... iterations=... legs=..." (no wall-clock figure: the flight log
+  // of a SITL run must not depend on the host's speed).
+  std::size_t describe(std::span<char> out) const;
+  std::size_t memoryBytes() const;
+
+ private:
+  struct TourStop {
+    Eigen::Vector3d position_enu_m;
+    inspect::CameraPose pose;
+    std::int32_t voxel_begin = 0;   // planned voxels in tour_voxels_
+    std::int32_t voxel_count = 0;
+    inspect::PositionKey key = 0;
+  };
+
+  void beginIteration(bool frontier);
+  void stepBuild();
+  void loadTour();  // the solver's best tour as stops
+  void stepSnapshot();
+  void stepLazy(exec::Budget& budget);
+  void stepTourLeg(exec::Budget& budget);
+  void serveTourLeg(exec::Budget& budget);  // the next useful stop of the current tour
+  void stepFrontier(exec::Budget& budget);
+  void stepHome(exec::Budget& budget);
+  void processCaptures(exec::Budget& budget);
+  bool prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds);
+  // Plans vehicle -> goal into pending_leg_ (true on success).
+  bool planLegTo(const Eigen::Vector3d& goal, exec::Budget& budget);
+  bool stopStillUseful(const TourStop& s) const;
+  void finish(std::string_view reason);
+  bool inBounds(const Eigen::Vector3d& p) const;
+
+  PlannerSettings settings_;
+  map::SemanticMap& map_;
+  const exec::Clock* wall_clock_;
+  FlownSpace flown_;
+  MapOccupancy occupancy_;
+  inspect::ViewpointGenerator generator_;
+  inspect::GtspBuilder builder_;
+  gtsp::Instance instance_;
+  std::unique_ptr<gtsp::TourSolver> solver_;
+  motion::CollisionChecker checker_;
+  motion::PointToPointPlanner leg_planner_;
+  motion::LazyEdgeEvaluator lazy_;
+  EscapingLegPlanner escaping_;
+  inspect::InspectionBook book_;
+  inspect::ViewpointBlacklist blacklist_;
+  inspect::KeySet frontier_tried_;
+
+  Eigen::Vector3d bounds_min_enu_m_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bounds_max_enu_m_ = Eigen::Vector3d::Zero();
+  Stage stage_ = Stage::kIdle;
+  bool leg_wanted_ = false;
+  bool leg_ready_ = false;
+  bool home_reached_ = false;
+  bool going_home_ = false;
+  bool frontier_iteration_ = false;
+  Leg pending_leg_;
+  VehicleView vehicle_;
+  bool have_vehicle_ = false;
+  double mission_start_s_ = -1.0;
+  double iteration_start_s_ = 0.0;
+  std::uint64_t solve_work_ = 0;
+  double iteration_wall_s_ = 0.0;
+  double max_iteration_s_ = 0.0;
+  double total_compute_s_ = 0.0;
+
+  std::vector<TourStop> tour_;
+  std::vector<map::VoxelIndex> tour_voxel_index_;  // the voxels each stop is planned to inspect
+  std::size_t tour_next_ = 0;
+  std::vector<inspect::Viewpoint> viewpoint_scratch_;
+  std::vector<inspect::Capture> capture_queue_;
+  std::size_t capture_n_ = 0;
+  std::vector<map::InfraVoxel> infra_scratch_;
+  std::vector<map::VoxelIndex> uninspectable_;
+  std::vector<IterationRecord> iterations_;
+  std::string finish_reason_;
+  PlannerCounters counters_;
+  std::int32_t frontier_failures_in_row_ = 0;
+  double retry_at_s_ = 0.0;
+  std::vector<map::VoxelIndex> served_voxels_;  // planned voxels of the stop being flown to
+};
+
+}  // namespace gatsbi::mission

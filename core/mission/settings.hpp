@@ -1,0 +1,45 @@
+#pragma once
+// The mission planner's settings from the typed configuration. Header-only (reads plain structs).
+// work_units_per_ms converts the configuration's millisecond budgets into the work units the
+// planner counts (the same figure the scheduler uses for anytime tasks in lockstep).
+#include <cstdint>
+
+#include "core/config/params.hpp"
+#include "core/inspect/params_adapter.hpp"
+#include "core/mission/planner.hpp"
+
+namespace gatsbi::mission {
+
+inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::uint64_t work_units_per_ms) {
+  PlannerSettings s;
+  s.mode = p.mission.planner == config::MissionPlanner::kFrontier ? PlannerMode::kFrontier : PlannerMode::kGatsbi;
+  s.candidates = inspect::candidateConfigFromParams(p);
+  // Viewpoints keep the vehicle's clearance even when it hovers up to the capture tolerance off them.
+  s.candidates.clearance_m += p.mission.capture_tolerance_m;
+  s.candidates.horizon_m = p.planner.horizon_m;
+  s.candidates.max_voxels = p.planner.max_voxels;
+  s.book = inspect::bookConfigFromParams(p);
+  s.max_gtsp_vertices = static_cast<std::int32_t>(p.planner.max_gtsp_vertices);
+  s.solver.seed = p.planner.seed;
+  s.legs.rrt.seed = p.planner.seed;
+  s.legs.rrt.max_nodes = 20'000;
+  s.legs.rrt.max_path_points = kMaxLegPoints;
+  s.checker.vehicle.radius_m = p.vehicle.radius_m;
+  s.checker.vehicle.margin_m = p.vehicle.safety_margin_m;
+  s.lazy.dd_ratio = p.planner.dd;
+  s.replan_period_s = p.planner.replan_period_s;
+  s.gtsp_work_units = static_cast<std::uint64_t>(p.planner.gtsp_budget_ms) * work_units_per_ms;
+  // RRT* counts an iteration (a nearest-neighbour query, a steer, collision checks: ~10 us) as
+  // one unit, so its millisecond budget converts at 1/100 of the solvers' rate.
+  s.leg_work_units = static_cast<std::uint64_t>(p.planner.rrt_budget_ms) * (work_units_per_ms / 100);
+  s.legs.leg_work_cap = s.leg_work_units;
+  s.lazy_work_units = 4 * s.leg_work_units;
+  s.lazy.resolve_work_units = s.gtsp_work_units / 10;
+  s.geofence_radius_m = p.mission.geofence_radius_m;
+  s.geofence_max_altitude_m = p.mission.geofence_max_altitude_m;
+  s.ground_z_m = p.map.ground_height_m;
+  s.max_duration_s = p.mission.max_duration_s;
+  return s;
+}
+
+}  // namespace gatsbi::mission

@@ -1,0 +1,115 @@
+// core/mission pieces that do not need a flight: the route source, the flown-space set, the map
+// seen by the motion module and the escape from a blocked start.
+#include <gtest/gtest.h>
+
+#include "core/map/semantic_map.hpp"
+#include "core/mission/leg_source.hpp"
+#include "core/mission/map_occupancy.hpp"
+#include "core/mission/planner.hpp"
+#include "core/motion/collision_checker.hpp"
+
+namespace gatsbi::mission {
+namespace {
+
+RouteLeg leg(std::initializer_list<Eigen::Vector3d> pts, const Eigen::Vector3d& stop, bool capture) {
+  RouteLeg l;
+  l.path_enu_m.assign(pts.begin(), pts.end());
+  l.stop.position_enu_m = stop;
+  l.stop.capture = capture;
+  l.stop.yaw_enu_rad = 0.5;
+  return l;
+}
+
+TEST(RouteSource, ServesLegsInOrderFromWhereTheVehicleIsThenFinishes) {
+  Route r;
+  const Eigen::Vector3d takeoff(0, 0, 3);
+  r.legs.push_back(leg({takeoff, {2, 0, 3}, {4, 0, 3}}, {4, 0, 3}, true));
+  r.legs.push_back(leg({{4, 0, 3}, takeoff}, takeoff, false));
+  EXPECT_DOUBLE_EQ(r.lengthM(), 8.0);
+  RouteSource src(r);
+  VehicleView v;
+  v.takeoff_enu_m = takeoff;
+  v.position_enu_m = Eigen::Vector3d(0.05, 0, 3);  // hovering a little off
+  Leg out;
+  ASSERT_EQ(src.nextLeg(v, out), LegRequest::kLeg);
+  ASSERT_EQ(out.point_count, 3);
+  EXPECT_EQ(out.points_enu_m[0], v.position_enu_m);  // from where it is, not where the plan began
+  EXPECT_EQ(out.points_enu_m[2], Eigen::Vector3d(4, 0, 3));
+  EXPECT_TRUE(out.stop.capture);
+  EXPECT_DOUBLE_EQ(out.stop.yaw_enu_rad, 0.5);
+  EXPECT_FALSE(src.homeReached());
+  v.position_enu_m = Eigen::Vector3d(4, 0, 3);
+  ASSERT_EQ(src.nextLeg(v, out), LegRequest::kLeg);
+  EXPECT_FALSE(out.stop.capture);
+  EXPECT_TRUE(src.homeReached());
+  EXPECT_EQ(src.nextLeg(v, out), LegRequest::kFinished);
+  EXPECT_EQ(src.legsServed(), 2u);
+}
+
+TEST(RouteSource, KeepsTheEndOfAPathLongerThanALeg) {
+  Route r;
+  RouteLeg l;
+  for (int i = 0; i < kMaxLegPoints + 40; ++i) l.path_enu_m.emplace_back(i * 0.1, 0, 3);
+  l.stop.position_enu_m = l.path_enu_m.back();
+  r.legs.push_back(l);
+  RouteSource src(r);
+  VehicleView v;
+  Leg out;
+  ASSERT_EQ(src.nextLeg(v, out), LegRequest::kLeg);
+  EXPECT_EQ(out.point_count, kMaxLegPoints);
+  EXPECT_EQ(out.points_enu_m[out.point_count - 1], l.path_enu_m.back());
+  EXPECT_EQ(src.truncatedLegs(), 1u);
+}
+
+TEST(FlownSpace, MarksTheVoxelsTheBodyPassedThrough) {
+  FlownSpace f(1024, 1.0, 0.6);
+  f.add(Eigen::Vector3d(0.5, 0.5, 3.5));  // centre of voxel (0, 0, 3)
+  EXPECT_TRUE(f.contains({0, 0, 3}));
+  EXPECT_TRUE(f.contains({1, 0, 3}));   // face neighbour: 0.5 m away
+  EXPECT_FALSE(f.contains({1, 1, 4}));  // corner neighbour: 0.87 m away
+  EXPECT_FALSE(f.contains({2, 0, 3}));
+  const std::size_t n = f.size();
+  f.add(Eigen::Vector3d(0.55, 0.5, 3.5));  // moved 5 cm: nothing new is looked at
+  EXPECT_EQ(f.size(), n);
+}
+
+TEST(MapOccupancy, UnknownIsUnknownUnlessFlownThrough) {
+  map::MapConfig mc;
+  mc.resolution_m = 1.0;
+  mc.memory_mib = 16;
+  map::SemanticMap m(mc);
+  FlownSpace f(256, 1.0, 0.6);
+  MapOccupancy view(m, &f);
+  EXPECT_EQ(view.at({0, 0, 3}), motion::Occupancy::kUnknown);
+  f.add(Eigen::Vector3d(0.5, 0.5, 3.5));
+  EXPECT_EQ(view.at({0, 0, 3}), motion::Occupancy::kFree);
+  EXPECT_EQ(view.at({5, 5, 5}), motion::Occupancy::kUnknown);
+  EXPECT_DOUBLE_EQ(view.resolutionM(), 1.0);
+}
+
+TEST(EscapePoint, LeavesABlockedStartForTheNearestFreePoint) {
+  motion::VoxelGrid g(1.0, {-10, -10, -10}, 20, 20, 20, motion::Occupancy::kFree);
+  g.set({0, 0, 0}, motion::Occupancy::kOccupied);
+  motion::CheckerConfig cc;
+  cc.vehicle.radius_m = 0.4;
+  cc.vehicle.margin_m = 0.3;
+  motion::CollisionChecker checker(cc);
+  ASSERT_EQ(checker.prepare(g, {{-5, -5, -5}, {5, 5, 5}}), motion::CheckerStatus::kOk);
+  const motion::Vec3 free_p{3.5, 3.5, 3.5};
+  const auto same = escapePoint(checker, free_p);
+  ASSERT_TRUE(same);
+  EXPECT_EQ(same->x, free_p.x);
+  const motion::Vec3 near{1.3, 0.5, 0.5};  // 0.3 m from the occupied voxel: inside the 0.7 m radius
+  ASSERT_FALSE(checker.pointFree(near));
+  const auto out = escapePoint(checker, near);
+  ASSERT_TRUE(out);
+  EXPECT_TRUE(checker.pointFree(*out));
+  EXPECT_LE(motion::distance(*out, near), 0.5 + 1e-9);
+  // Deep inside an obstacle block: nothing free within reach.
+  motion::VoxelGrid solid(1.0, {-10, -10, -10}, 20, 20, 20, motion::Occupancy::kOccupied);
+  ASSERT_EQ(checker.prepare(solid, {{-5, -5, -5}, {5, 5, 5}}), motion::CheckerStatus::kOk);
+  EXPECT_FALSE(escapePoint(checker, {0.5, 0.5, 0.5}));
+}
+
+}  // namespace
+}  // namespace gatsbi::mission
