@@ -1,13 +1,65 @@
 #!/usr/bin/env bash
-# gatsbi-sitl end to end: a lap on a scene, determinism, refused inputs. Usage: sitl_runner_test.sh SITL CASE WORKDIR
+# gatsbi-sitl end to end: a lap on a scene, an inspection of a small structure by the GATSBI loop and
+# by the oracle (checked from the run folder as an outside checker would), determinism, refused
+# inputs. Usage: sitl_runner_test.sh SITL CASE WORKDIR
 set -u
 sitl=$1; case_=$2; work=$3
 rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
+# A small structure: a 6 m x 3 m x 4 m block (binary STL), off the voxel grid.
+block_stl() {
+  python3 - "$1" <<'PY'
+import struct, sys
+x0, y0, z0, x1, y1, z1 = 0.3, 0.4, 0.2, 6.3, 3.4, 4.2
+v = [(x0,y0,z0),(x1,y0,z0),(x1,y1,z0),(x0,y1,z0),(x0,y0,z1),(x1,y0,z1),(x1,y1,z1),(x0,y1,z1)]
+f = [(0,2,1),(0,3,2),(4,5,6),(4,6,7),(0,1,5),(0,5,4),(1,2,6),(1,6,5),(2,3,7),(2,7,6),(3,0,4),(3,4,7)]
+with open(sys.argv[1], "wb") as out:
+    out.write(b"\0" * 80 + struct.pack("<I", len(f)))
+    for a, b, c in f:
+        out.write(struct.pack("<3f", 0, 0, 0))
+        for p in (v[a], v[b], v[c]): out.write(struct.pack("<3f", *p))
+        out.write(b"\0\0")
+PY
+}
+# The run folder seen by an outside checker: captures.csv rows, faces.csv's inspected faces and
+# their voxels against result.json.
+check_folder() {
+  python3 - "$1" "$2" <<'PY' || exit 1
+import json, sys, csv
+run, min_pct = sys.argv[1], float(sys.argv[2])
+d = json.load(open(run + "/result.json"))
+for k in ["scene","object_voxels","inspectable_voxels","inspected_voxels","flight_time_s","flight_distance_m",
+          "compute_s_max_iteration","compute_s_total","replans","oracle_distance_m","log_sha256"]:
+    assert k in d, k
+caps = list(csv.reader(open(run + "/captures.csv")))
+assert caps[0] == ["t_s","x_m","y_m","z_m","axis_x","axis_y","axis_z","image"], caps[0]
+assert len(caps) - 1 == d["captures"], (len(caps) - 1, d["captures"])
+for r in caps[1:]:
+    ax = [float(x) for x in r[4:7]]
+    assert abs(sum(a * a for a in ax) - 1) < 1e-3, r
+faces = list(csv.DictReader(open(run + "/faces.csv")))
+assert len(faces) == d["exposed_faces"]
+seen = set()
+for f in faces:
+    if f["inspected"] == "1":
+        assert 0 <= int(f["capture_index"]) < d["captures"], f
+        assert 2.0 - 1e-6 <= float(f["distance_m"]) <= 5.0 + 1e-6 and float(f["angle_deg"]) <= 20.0 + 1e-6, f
+        seen.add((f["i"], f["j"], f["k"]))
+    else:
+        assert f["capture_index"] == "-1", f
+assert len(seen) == d["inspected_voxels"], (len(seen), d["inspected_voxels"])
+assert d["mission_phase"] == "done" and d["mission_ok"], d["mission_phase"]
+pct = 100.0 * d["inspected_voxels"] / d["inspectable_voxels"]
+assert pct >= min_pct, f"inspected {d['inspected_voxels']} of {d['inspectable_voxels']} ({pct:.1f} %) < {min_pct} %"
+print(f"PASS {d['planner']} {d['scene']}: {d['inspected_voxels']}/{d['inspectable_voxels']} voxels ({pct:.1f} %), "
+      f"{d['flight_distance_m']} m, oracle {d['oracle_distance_m']} m, {d['captures']} pictures, {d['replans']} replans, "
+      f"max iteration {d['compute_s_max_iteration']} s, {d['sim_time_s']} s simulated in {d['wall_time_s']} s")
+PY
+}
 json_field() { python3 -c "import json,sys; d=json.loads(open(sys.argv[1]).read().strip().splitlines()[-1]); print(d[sys.argv[2]])" "$1" "$2"; }
 case "$case_" in
   lap)
-    "$sitl" --scene arch_bridge --out "$work/run" --json > "$work/out.txt" 2> "$work/err.txt" || fail "exit $? $(tail -3 $work/err.txt)"
+    "$sitl" --scene arch_bridge --planner lap --no-oracle --images none --out "$work/run" --json > "$work/out.txt" 2> "$work/err.txt" || fail "exit $? $(tail -3 $work/err.txt)"
     for f in result.json path.csv captures.csv coverage.csv faces.csv scene_infrastructure.stl flight.log map.bt; do
       [ -s "$work/run/$f" ] || fail "missing $f"
     done
@@ -31,9 +83,24 @@ assert len(faces) - 1 == d["exposed_faces"]
 print("PASS lap", d["sim_time_s"], "s simulated in", d["wall_time_s"], "s")
 PY
     ;;
+  inspect)
+    block_stl "$work/block.stl"
+    "$sitl" --scene "$work/block.stl" --out "$work/run" --json --max-sim-s 900 > "$work/out.txt" 2> "$work/err.txt" || fail "exit $? $(tail -3 $work/err.txt)"
+    for f in result.json path.csv captures.csv coverage.csv faces.csv scene_infrastructure.stl flight.log map.bt detections.json; do
+      [ -s "$work/run/$f" ] || fail "missing $f"
+    done
+    n_img=$(ls "$work/run/images" | wc -l); [ "$n_img" -ge 1 ] || fail "no pictures in images/"
+    check_folder "$work/run" 20
+    ;;
+  oracle)
+    block_stl "$work/block.stl"
+    "$sitl" --scene "$work/block.stl" --planner oracle --images none --out "$work/run" --json > "$work/out.txt" 2> "$work/err.txt" || fail "exit $? $(tail -3 $work/err.txt)"
+    check_folder "$work/run" 80
+    ;;
   determinism)
+    block_stl "$work/block.stl"
     for k in a b; do
-      "$sitl" --scene arch_bridge --seed 3 --out "$work/$k" --json --max-sim-s 30 > "$work/$k.txt" 2>/dev/null
+      "$sitl" --scene "$work/block.stl" --seed 3 --out "$work/$k" --json --max-sim-s 40 --images none > "$work/$k.txt" 2>/dev/null
       rc=$?; [ $rc -le 1 ] || fail "run $k exit $rc"
     done
     a=$(json_field "$work/a.txt" log_sha256); b=$(json_field "$work/b.txt" log_sha256)
@@ -67,10 +134,9 @@ PY
     expect2 ascii --scene "$work/ascii.stl"
     expect2 missing --scene "$work/nope.stl"
     expect2 unknown_scene --scene no_such_scene
-    for p in gatsbi oracle sip frontier; do
-      expect2 planner_$p --scene arch_bridge --planner $p
-      grep -q "planner $p is not built yet" "$work/planner_$p.err" || fail "planner $p message"
-    done
+    expect2 planner --scene arch_bridge --planner nope
+    grep -q "unknown planner 'nope'" "$work/planner.err" || fail "planner message"
+    expect2 images --scene arch_bridge --images some
     echo "PASS refused"
     ;;
   *) fail "unknown case $case_" ;;

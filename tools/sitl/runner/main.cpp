@@ -8,12 +8,16 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "core/mission/leg_source.hpp"
 #include "drivers/linux/file_storage.hpp"
+#include "drivers/linux/monotonic_clock.hpp"
 #include "drivers/mavlink/sha256.hpp"
 #include "drivers/sim/memory_transport.hpp"
 #include "drivers/sim/stepped_clock.hpp"
@@ -22,7 +26,9 @@
 #include "firmware/topology.hpp"
 #include "firmware/version.hpp"
 #include "tools/sitl/runner/labels.hpp"
+#include "tools/sitl/baselines/baselines.hpp"
 #include "tools/sitl/world/autopilot.hpp"
+#include "tools/sitl/world/camera.hpp"
 #include "tools/sitl/world/lidar.hpp"
 #include "tools/sitl/world/scenes.hpp"
 #include "tools/sitl/world/voxels.hpp"
@@ -32,14 +38,17 @@ using namespace gatsbi;
 
 constexpr const char* kUsage =
     "usage: gatsbi-sitl --scene NAME|FILE [--up z|y] [--planner gatsbi|oracle|sip|frontier|lap] [--seed N]\n"
-    "                   --out DIR [--json] [--config FILE] [--max-sim-s S] [--lap-standoff-m M]\n"
+    "                   --out DIR [--json] [--config FILE] [--max-sim-s S] [--images all|none]\n"
+    "                   [--lap-standoff-m M] [--no-oracle]\n"
     "  One lockstep SITL mission: the flight topology (firmware/) against the simulated world.\n"
-    "  --planner: only 'lap' (the default until the GATSBI loop lands) is built: the waypoint\n"
-    "             mission flies mission.waypoints, or when that is empty a rectangular lap around\n"
-    "             the scene's infrastructure. gatsbi, oracle, sip and frontier are NOT BUILT YET\n"
-    "             (exit 2).\n"
+    "  --planner: gatsbi (default; the onboard GATSBI loop), frontier (onboard frontier exploration\n"
+    "             baseline), oracle (GTSP tour over the ground-truth voxels, planned before take-off),\n"
+    "             sip (one viewpoint per mesh triangle, a TSP tour, legs planned against the mesh only),\n"
+    "             lap (mission.waypoints, or a rectangular lap around the infrastructure; no pictures).\n"
     "  --config:  default config/sitl.toml of the source tree.\n"
-    "  --max-sim-s: stop after S simulated seconds (default 1800; exit 1 if the mission is not done).\n"
+    "  --max-sim-s: stop after S simulated seconds (default 3600; exit 1 if the mission is not done).\n"
+    "  --images:  write every picture to DIR/images (default all).\n"
+    "  --no-oracle: do not plan the oracle route for oracle_distance_m (null then).\n"
     "  Exit: 0 mission done, 1 mission aborted / timed out / I/O error, 2 bad arguments or inputs.\n";
 
 int fail2(const std::string& why) {
@@ -101,11 +110,11 @@ sitl::SensorPose sensorPose(const sitl::AutopilotEmulator& ap) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scene_arg, out_dir, planner = "lap", config_path = GATSBI_SOURCE_DIR "/config/sitl.toml";
+  std::string scene_arg, out_dir, planner = "gatsbi", config_path = GATSBI_SOURCE_DIR "/config/sitl.toml";
   sitl::UpAxis up = sitl::UpAxis::kZ;
-  bool json = false, have_seed = false;
+  bool json = false, have_seed = false, images = true, want_oracle = true;
   std::uint64_t seed = 0;
-  double max_sim_s = 1800, standoff_m = 8.0;
+  double max_sim_s = 3600, standoff_m = 8.0;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     auto value = [&]() -> std::string {
@@ -142,6 +151,13 @@ int main(int argc, char** argv) {
     } else if (a == "--max-sim-s") {
       max_sim_s = std::atof(value().c_str());
       if (!(max_sim_s > 0)) return fail2("--max-sim-s needs a positive number");
+    } else if (a == "--images") {
+      const std::string v = value();
+      if (v == "all") images = true;
+      else if (v == "none") images = false;
+      else return fail2("--images must be all or none");
+    } else if (a == "--no-oracle") {
+      want_oracle = false;
     } else if (a == "--lap-standoff-m") {
       standoff_m = std::atof(value().c_str());
       if (!(standoff_m > 0)) return fail2("--lap-standoff-m needs a positive number");
@@ -150,9 +166,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (planner == "gatsbi" || planner == "oracle" || planner == "sip" || planner == "frontier")
-    return fail2("planner " + planner + " is not built yet (only the waypoint lap: --planner lap)");
-  if (planner != "lap") return fail2("unknown planner '" + planner + "' (gatsbi, oracle, sip, frontier, lap)");
+  const bool onboard = planner == "gatsbi" || planner == "frontier";
+  const bool baseline = planner == "oracle" || planner == "sip";
+  if (!onboard && !baseline && planner != "lap")
+    return fail2("unknown planner '" + planner + "' (gatsbi, oracle, sip, frontier, lap)");
   if (out_dir.empty()) return fail2("--out DIR is required");
 
   // --- configuration (the same loader as flight: schedule beside it, wiring checked) ---
@@ -164,8 +181,12 @@ int main(int argc, char** argv) {
   config::Params params = setup.params;
   if (scene_arg.empty()) scene_arg = params.sitl.scene.empty() ? std::string(sitl::kDefaultSceneName) : params.sitl.scene;
   if (!have_seed) seed = params.sitl.seed;
+  if (onboard || baseline) {
+    if (!params.mission.waypoints.empty()) return fail2("--planner " + planner + " inspects: the configuration's mission.waypoints must be empty");
+    params.mission.planner = planner == "frontier" ? config::MissionPlanner::kFrontier : config::MissionPlanner::kGatsbi;
+  }
 
-  // --- world ---
+  // --- world and its ground truth ---
   auto scene = sitl::buildScene(scene_arg, {.seed = seed, .up = up});
   if (!scene) return fail2("scene '" + scene_arg + "': " + scene.error());
   sitl::ViewParams view;
@@ -177,28 +198,79 @@ int main(int argc, char** argv) {
   if (!grid) return fail2("scene '" + scene_arg + "': " + grid.error());
   const auto faces = grid->exposedFaces();
   if (faces.empty()) return fail2("scene '" + scene_arg + "': no exposed infrastructure face");
-  const auto insp = sitl::computeInspectable(
-      *grid, faces, {.view = view, .clearance_m = params.vehicle.radius_m + params.vehicle.safety_margin_m});
+  const double clearance_m = params.vehicle.radius_m + params.vehicle.safety_margin_m;
+  const auto insp = sitl::computeInspectable(*grid, faces, {.view = view, .clearance_m = clearance_m});
   const auto counts = sitl::countInspectable(*grid, faces, insp);
+  // Voxel of each face (faces are sorted by voxel): an id per distinct voxel.
+  std::vector<std::int32_t> face_voxel(faces.size());
+  std::int32_t voxel_ids = 0;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (f > 0 && !(faces[f].voxel == faces[f - 1].voxel)) ++voxel_ids;
+    face_voxel[f] = voxel_ids;
+  }
+  ++voxel_ids;
 
   ::mkdir(out_dir.c_str(), 0755);
   struct stat st {};
   if (::stat(out_dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return fail2("cannot create --out " + out_dir);
   const std::string dir = out_dir + "/";
+  if (images) ::mkdir((dir + "images").c_str(), 0755);
   if (auto r = scene->world.writeInfrastructureStl(dir + "scene_infrastructure.stl"); !r) {
     std::fprintf(stderr, "gatsbi-sitl: %s\n", r.error().c_str());
     return 1;
   }
-
-  // --- the mission: mission.waypoints, or a lap around the infrastructure (relative to home) ---
-  const sitl::Aabb box = scene->world.infrastructureAabb();
   const sitl::Vec3 home = scene->home_enu_m;
-  if (params.mission.waypoints.empty()) {
+  const sitl::Vec3 takeoff = home + sitl::Vec3(0, 0, params.vehicle.takeoff_altitude_m);
+
+  // --- baselines planned before take-off (and the oracle's distance for every planner) ---
+  const auto plan_t0 = std::chrono::steady_clock::now();
+  std::optional<mission::Route> route;
+  std::string baseline_note;
+  double oracle_distance_m = std::numeric_limits<double>::quiet_NaN();
+  double baseline_plan_s = 0.0;
+  namespace bl = sitl::baselines;
+  bl::BaselineOptions bopt;
+  bopt.view = view;
+  bopt.vehicle_radius_m = params.vehicle.radius_m;
+  bopt.safety_margin_m = params.vehicle.safety_margin_m;
+  bopt.takeoff_altitude_m = params.vehicle.takeoff_altitude_m;
+  bopt.seed = params.planner.seed;
+  auto describePlan = [](const std::string& name, const bl::BaselinePlan& p) {
+    const auto& rp = p.report;
+    return name + ": stops=" + std::to_string(rp.stops) + " skipped_stops=" + std::to_string(rp.skipped_stops) +
+           " length_m=" + num(rp.length_m, 1) + " expected_voxels=" + std::to_string(rp.expected_inspected_voxels) +
+           " collisions=" + std::to_string(rp.collisions) + " unsafe_legs=" + std::to_string(rp.unsafe_legs);
+  };
+  if (planner == "oracle" || (want_oracle && planner != "lap")) {
+    bl::BaselinePlan o = bl::planOracleRoute(*scene, *grid, bopt);
+    if (!o.ok()) {
+      if (planner == "oracle") return fail2(std::string("oracle: ") + bl::toString(o.status) + ": " + o.detail);
+      baseline_note = std::string("oracle: ") + bl::toString(o.status) + ": " + o.detail;
+    } else {
+      oracle_distance_m = o.report.length_m;
+      if (planner == "oracle") {
+        baseline_note = describePlan("oracle", o);
+        route = std::move(o.route);
+      }
+    }
+  }
+  if (planner == "sip") {
+    bl::BaselinePlan sp = bl::planSipRoute(*scene, *grid, bopt);
+    if (!sp.ok()) return fail2(std::string("sip: ") + bl::toString(sp.status) + ": " + sp.detail);
+    baseline_note = describePlan("sip", sp);
+    route = std::move(sp.route);
+  }
+  if (baseline) baseline_plan_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - plan_t0).count();
+  std::optional<mission::RouteSource> route_source;
+  if (route) route_source.emplace(*route);
+
+  // --- the lap: mission.waypoints, or a lap around the infrastructure (relative to home) ---
+  const sitl::Aabb box = scene->world.infrastructureAabb();
+  if (planner == "lap" && params.mission.waypoints.empty()) {
     const double z = std::max(box.min_enu_m.z() + 0.5 * (box.max_enu_m.z() - box.min_enu_m.z()),
                               scene->ground_z_m + params.vehicle.takeoff_altitude_m);
     const double x0 = box.min_enu_m.x() - standoff_m, x1 = box.max_enu_m.x() + standoff_m;
     const double y0 = box.min_enu_m.y() - standoff_m, y1 = box.max_enu_m.y() + standoff_m;
-    // Start at the corner nearest home, go round, close the lap.
     const double corners[4][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
     int first = 0;
     double best = 1e300;
@@ -214,17 +286,27 @@ int main(int argc, char** argv) {
 
   // --- transports, devices, the flight topology ---
   sim::SteppedClock clock;
+  linux_io::MonotonicClock wall_clock;
   sim::PipeByteStreamPair mav(64 * 1024);
   sim::MemoryDatagramPair lidar_link(512);
   sitl::AutopilotConfig ap_config;
   ap_config.home_enu_m = home;
   ap_config.system_id = 1;
+  ap_config.gimbal_pitch_min_rad = params.camera.pitch_min_deg * M_PI / 180.0;
+  ap_config.gimbal_pitch_max_rad = params.camera.pitch_max_deg * M_PI / 180.0;
   sitl::AutopilotEmulator ap(mav.a(), ap_config);
   sitl::Vlp16Config lidar_config;
   lidar_config.rpm = params.sitl.lidar_revolutions_per_s * 60.0;
   lidar_config.max_range_m = params.lidar.max_range_m;
   sitl::Vlp16Emulator lidar(scene->world, lidar_config);
   sitl::LabelSideChannel labels(lidar_config.hour_offset_us);
+  sitl::CameraIntrinsics intrinsics;
+  intrinsics.width_px = static_cast<int>(params.camera.image_width_px);
+  intrinsics.height_px = static_cast<int>(params.camera.image_height_px);
+  intrinsics.half_fov_rad = view.half_fov_rad;
+  sitl::CrackOptions crack_options;
+  crack_options.seed = seed;
+  sitl::CameraEmulator camera(scene->world, intrinsics, crack_options);
 
   const std::string log_path = dir + "flight.log";
   std::remove(log_path.c_str());
@@ -238,6 +320,8 @@ int main(int argc, char** argv) {
   io.lidar_data = &lidar_link.b();
   io.point_labels = &labels;
   io.echo_events = false;
+  io.route = route_source ? &*route_source : nullptr;
+  io.wall_clock = &wall_clock;
   firmware::Topology topo(params, io, firmware::versionInfo().version);
   if (auto problems = topo.build(setup.schedule); !problems.empty()) {
     std::fputs(config::formatProblems(setup.schedule_path, problems).c_str(), stderr);
@@ -245,12 +329,15 @@ int main(int argc, char** argv) {
   }
   auto& sched = topo.scheduler();
   constexpr std::uint32_t kWorkUnitsPerUs = 10;  // lockstep: anytime budgets in work units
+  static_assert(kWorkUnitsPerUs * 1000 == firmware::kPlannerWorkUnitsPerMs, "one work-unit rate for the planner and the scheduler");
   sched.setAnytimeWorkUnitsPerUs(kWorkUnitsPerUs);
   topo.flightLog().writeConfig(clock.nowUs(), setup.config_text);
   topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, firmware::versionLine());
   {
     std::string line = "sitl: scene=" + scene->name + " source=" + scene->source + " seed=" + std::to_string(seed) +
-                       " planner=lap waypoints=" + std::to_string(params.mission.waypoints.size());
+                       " planner=" + planner + " waypoints=" + std::to_string(params.mission.waypoints.size());
+    if (route) line += " route_legs=" + std::to_string(route->legs.size());
+    if (!baseline_note.empty()) line += " " + baseline_note;
     topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, line);
   }
   if (!sched.start().ok()) return 2;
@@ -259,21 +346,62 @@ int main(int argc, char** argv) {
   std::ofstream path_csv(dir + "path.csv"), coverage_csv(dir + "coverage.csv"), captures_csv(dir + "captures.csv");
   path_csv << "t_s,x_m,y_m,z_m\n";
   coverage_csv << "t_s,distance_m,inspected,inspectable\n";
-  captures_csv << "t_s,x_m,y_m,z_m,axis_x,axis_y,axis_z,image\n";  // no captures yet (see README)
-  const std::size_t inspected_voxels = 0;  // no pictures are taken by the lap
+  captures_csv << "t_s,x_m,y_m,z_m,axis_x,axis_y,axis_z,image\n";
+
+  // Ground-truth coverage from the pictures actually taken (the contract's rule on the truth grid).
+  struct FaceHit {
+    std::int32_t capture = -1;
+    double distance_m = 0, angle_deg = 0;
+  };
+  std::vector<FaceHit> face_hit(faces.size());
+  std::vector<std::uint8_t> voxel_done(static_cast<std::size_t>(voxel_ids), 0);
+  std::size_t inspected_voxels = 0;
+  std::int32_t captures = 0;
+  std::size_t image_bytes = 0;
+  double distance_m = 0;
+  const bool gimbal = params.camera.mount == config::CameraMount::kGimbal;
+  const double fixed_pitch = params.camera.mount == config::CameraMount::kUp     ? M_PI / 2
+                             : params.camera.mount == config::CameraMount::kDown ? -M_PI / 2
+                                                                                  : params.camera.pitch_deg * M_PI / 180.0;
+  ap.setCameraCallback([&](const sitl::CameraTriggerEvent& e) {
+    const double pitch = gimbal ? e.gimbal_pitch_rad : fixed_pitch;
+    const sitl::CameraPose pose = sitl::cameraPoseFromBody(e.position_enu_m, e.enu_from_body, -pitch);
+    const std::int32_t index = captures++;
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d.pgm", index);
+    char row[256];
+    std::snprintf(row, sizeof row, "%.3f,%.4f,%.4f,%.4f,%.6f,%.6f,%.6f,%s\n", static_cast<double>(e.time_us) * 1e-6,
+                  pose.position_enu_m.x(), pose.position_enu_m.y(), pose.position_enu_m.z(), pose.axis_unit.x(),
+                  pose.axis_unit.y(), pose.axis_unit.z(), images ? (std::string("images/") + name).c_str() : "");
+    captures_csv << row;
+    for (const std::size_t f : sitl::facesCoveredByPicture(*grid, faces, pose.position_enu_m, pose.axis_unit, view)) {
+      if (face_hit[f].capture >= 0) continue;
+      double d = 0, ang = 0;
+      sitl::faceInspectedBy(*grid, faces[f], pose.position_enu_m, pose.axis_unit, view, &d, &ang);
+      face_hit[f] = {index, d, ang * 180.0 / M_PI};
+      auto& vd = voxel_done[static_cast<std::size_t>(face_voxel[f])];
+      if (vd == 0) vd = 1, ++inspected_voxels;
+    }
+    if (images) {
+      const sitl::CameraFrame frame = camera.render(pose);
+      if (sitl::writePgm(dir + "images/" + name, frame.width_px, frame.height_px, frame.grey)) image_bytes += frame.grey.size();
+    }
+  });
 
   const exec::TimeUs frame_us = static_cast<exec::TimeUs>(sched.frameUs());
   const exec::TimeUs max_us = static_cast<exec::TimeUs>(max_sim_s * 1e6);
-  double distance_m = 0, compute_total_s = 0, compute_max_s = 0;
+  double frames_compute_s = 0;
   exec::TimeUs armed_us = 0;
   sitl::Vec3 last_pos = ap.positionEnu();
   sitl::SensorPose last_sensor = sensorPose(ap);
   exec::TimeUs last_t = 0;
   bool was_armed = false;
   const auto wall0 = std::chrono::steady_clock::now();
+  auto replans = [&]() -> std::uint64_t { return topo.planner() != nullptr ? topo.planner()->counters().iterations : 0; };
   auto progress = [&](exec::TimeUs t) {
-    std::fprintf(stderr, "[sitl] %s t=%7.1f s inspected %zu/%zu distance %.1f m replans 0 phase %s\n",
-                 scene->name.c_str(), t * 1e-6, inspected_voxels, counts.inspectable_voxels, distance_m,
+    std::fprintf(stderr, "[sitl] %s %s t=%7.1f s inspected %zu/%zu distance %.1f m replans %llu captures %d phase %s\n",
+                 scene->name.c_str(), planner.c_str(), t * 1e-6, inspected_voxels, counts.inspectable_voxels, distance_m,
+                 static_cast<unsigned long long>(replans()), captures,
                  std::string(firmware::toString(topo.mission().phase())).c_str());
   };
   exec::TimeUs t = 0;
@@ -293,9 +421,7 @@ int main(int argc, char** argv) {
 
     const auto c0 = std::chrono::steady_clock::now();
     sched.runFrame();
-    const double dt_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
-    compute_total_s += dt_s;
-    compute_max_s = std::max(compute_max_s, dt_s);
+    frames_compute_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
 
     const sitl::Vec3 pos = ap.positionEnu();
     if (ap.armed()) {
@@ -322,6 +448,7 @@ int main(int argc, char** argv) {
       break;
     }
   }
+  coverage_csv << num(t * 1e-6, 1) << ',' << num(distance_m, 2) << ',' << inspected_voxels << ',' << counts.inspectable_voxels << '\n';
   progress(t);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const bool mission_ok = done && topo.mission().phase() == firmware::MissionPhase::kDone;
@@ -329,6 +456,10 @@ int main(int argc, char** argv) {
   char text[1024];
   std::size_t tn = topo.mapTask().describe(text);
   topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, "sitl: map " + std::string(text, tn));
+  if (topo.planner() != nullptr) {
+    tn = topo.planner()->describe(text);
+    topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, "sitl: planner " + std::string(text, tn));
+  }
   const exec::IoStatus flushed = topo.shutdown();
   log_file.close();
 
@@ -339,27 +470,92 @@ int main(int argc, char** argv) {
   {
     std::ofstream faces_csv(dir + "faces.csv");
     faces_csv << "i,j,k,face,inspected,capture_index,distance_m,angle_deg\n";
-    for (const auto& f : faces) {
-      faces_csv << f.voxel.i << ',' << f.voxel.j << ',' << f.voxel.k << ',' << sitl::faceName(f.dir) << ",0,-1,,\n";
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      const auto& fc = faces[f];
+      const FaceHit& h = face_hit[f];
+      faces_csv << fc.voxel.i << ',' << fc.voxel.j << ',' << fc.voxel.k << ',' << sitl::faceName(fc.dir) << ','
+                << (h.capture >= 0 ? 1 : 0) << ',' << h.capture << ',';
+      if (h.capture >= 0) faces_csv << num(h.distance_m, 3) << ',' << num(h.angle_deg, 2);
+      else faces_csv << ',';
+      faces_csv << '\n';
+    }
+  }
+  { std::ofstream(dir + "detections.json") << "[]\n"; }
+
+  // Computation: the onboard planner's per-iteration figures (wall clock), or the baseline's
+  // planning before take-off as its single iteration.
+  double compute_max_s = baseline_plan_s, compute_total_s = baseline_plan_s;
+  std::uint64_t replan_count = baseline ? 1 : 0;
+  if (const auto* pl = topo.planner(); pl != nullptr) {
+    compute_max_s = pl->maxIterationComputeS();
+    compute_total_s = pl->totalComputeS();
+    replan_count = pl->counters().iterations;
+  }
+  // How well the onboard map's infrastructure matches the ground truth (same voxel indices).
+  std::size_t map_infra_in_truth = 0, map_infra_total = 0;
+  {
+    std::vector<map::InfraVoxel> mv;
+    map::InfraQuery q;
+    q.uninspected_only = false;
+    q.require_exposed = false;
+    topo.semanticMap().infrastructureVoxels(q, mv);
+    for (const auto& v : mv) {
+      ++map_infra_total;
+      if (grid->state({v.index.i, v.index.j, v.index.k}) == sitl::VoxelState::kInfrastructure) ++map_infra_in_truth;
     }
   }
   const std::string sha = fileSha256(log_path);
   const auto& mc = topo.semanticMap().counts();
+  const double inspected_pct = counts.inspectable_voxels == 0 ? 0.0 : 100.0 * inspected_voxels / counts.inspectable_voxels;
   std::ostringstream r;
   r << "{\"scene\": " << jsonString(scene->name) << ", \"object_voxels\": " << counts.infrastructure_voxels
     << ", \"inspectable_voxels\": " << counts.inspectable_voxels << ", \"inspected_voxels\": " << inspected_voxels
     << ", \"flight_time_s\": " << num(armed_us * 1e-6, 2) << ", \"flight_distance_m\": " << num(distance_m, 2)
     << ", \"compute_s_max_iteration\": " << num(compute_max_s, 6) << ", \"compute_s_total\": " << num(compute_total_s, 3)
-    << ", \"replans\": 0, \"oracle_distance_m\": null, \"log_sha256\": \"" << sha << "\""
-    << ", \"planner\": \"lap\", \"seed\": " << seed << ", \"captures\": 0, \"mission_phase\": "
-    << jsonString(firmware::toString(topo.mission().phase()))
-    << ", \"waypoints\": " << params.mission.waypoints.size()
+    << ", \"replans\": " << replan_count << ", \"oracle_distance_m\": " << num(oracle_distance_m, 2)
+    << ", \"log_sha256\": \"" << sha << "\""
+    << ", \"planner\": " << jsonString(planner) << ", \"seed\": " << seed << ", \"inspected_pct\": " << num(inspected_pct, 2)
+    << ", \"time_min\": " << num(armed_us * 1e-6 / 60.0, 2)
+    << ", \"distance_vs_oracle\": " << num(distance_m / oracle_distance_m, 3) << ", \"captures\": " << captures
+    << ", \"mission_phase\": " << jsonString(firmware::toString(topo.mission().phase()))
+    << ", \"mission_ok\": " << (mission_ok ? "true" : "false");
+  if (const auto* pl = topo.planner(); pl != nullptr) {
+    r << ", \"finish_reason\": " << jsonString(pl->finishReason()) << ", \"uninspectable\": [";
+    const auto u = pl->uninspectable();
+    for (std::size_t i = 0; i < u.size() && i < 2000; ++i) r << (i ? ", " : "") << "[" << u[i].i << ", " << u[i].j << ", " << u[i].k << "]";
+    r << "], \"uninspectable_count\": " << u.size() << ", \"legs\": " << pl->counters().legs
+      << ", \"frontier_legs\": " << pl->counters().frontier_legs << ", \"lazy_updates\": " << pl->counters().lazy_updates
+      << ", \"leg_plan_failures\": " << pl->counters().leg_plan_failures << ", \"blacklisted\": " << pl->counters().blacklisted
+      << ", \"booked_voxels\": " << pl->book().counters().voxels_inspected
+      << ", \"planned_voxels\": " << pl->counters().planned_voxels << ", \"planned_voxels_hit\": " << pl->counters().planned_voxels_hit
+      << ", \"escapes\": " << pl->counters().escapes << ", \"skipped\": " << pl->counters().viewpoints_skipped
+      << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure))
+      << ", \"last_lazy\": " << jsonString(motion::toString(pl->counters().last_lazy)) << ", \"iterations\": [";
+    const auto its = pl->iterations();
+    for (std::size_t i = 0; i < its.size(); ++i) {
+      const auto& it = its[i];
+      r << (i ? ", " : "") << "{\"t_s\": " << num(it.t_start_s, 1) << ", \"bn\": " << it.bn_voxels << ", \"clusters\": " << it.clusters
+        << ", \"vertices\": " << it.vertices << ", \"uninspectable\": " << it.uninspectable_voxels << ", \"pending\": " << it.pending_voxels
+        << ", \"deferred\": " << it.deferred_voxels << ", \"tour_m\": " << num(it.tour_cost_m, 1) << ", \"stops\": " << it.tour_viewpoints
+        << ", \"lazy_rounds\": " << it.lazy_rounds << ", \"compute_s\": " << num(it.compute_s, 4) << ", \"stage_s\": [" << num(it.stage_s[0], 4) << ", " << num(it.stage_s[1], 4)
+        << ", " << num(it.stage_s[2], 4) << ", " << num(it.stage_s[3], 4) << ", " << num(it.stage_s[4], 4) << ", " << num(it.stage_s[5], 4)
+        << ", " << num(it.stage_s[6], 4) << ", " << num(it.stage_s[7], 4) << ", " << num(it.stage_s[8], 4) << "]"
+        << ", \"frontier\": " << (it.frontier ? "true" : "false") << "}";
+    }
+    r << "]";
+  }
+  if (!baseline_note.empty()) r << ", \"baseline\": " << jsonString(baseline_note);
+  r << ", \"waypoints\": " << params.mission.waypoints.size()
     << ", \"waypoints_reached\": " << topo.mission().counters().waypoints_reached
+    << ", \"leg_timeouts\": " << topo.mission().counters().leg_timeouts
     << ", \"exposed_faces\": " << counts.exposed_faces << ", \"inspectable_faces\": " << counts.inspectable_faces
     << ", \"map_infrastructure_voxels\": " << (mc.infra_uninspected + mc.infra_inspected)
+    << ", \"map_infrastructure_in_truth\": " << map_infra_in_truth << ", \"map_infrastructure_listed\": " << map_infra_total
+    << ", \"map_bn_voxels\": " << mc.infra_uninspected << ", \"map_bi_voxels\": " << mc.infra_inspected
     << ", \"map_obstacle_voxels\": " << mc.obstacle << ", \"map_free_voxels\": " << mc.free
     << ", \"label_lookups\": " << labels.lookedUp() << ", \"label_misses\": " << labels.misses()
-    << ", \"lidar_packets\": " << lidar.stats().packets << ", \"sim_time_s\": " << num(t * 1e-6, 2)
+    << ", \"lidar_packets\": " << lidar.stats().packets << ", \"frames_compute_s\": " << num(frames_compute_s, 3)
+    << ", \"sim_time_s\": " << num(t * 1e-6, 2)
     << ", \"wall_time_s\": " << num(wall_s, 2) << ", \"realtime_factor\": " << num(t * 1e-6 / std::max(wall_s, 1e-9), 1)
     << "}";
   {
@@ -367,8 +563,11 @@ int main(int argc, char** argv) {
     rj << r.str() << "\n";
   }
   if (json) std::printf("%s\n", r.str().c_str());
-  else std::printf("gatsbi-sitl: %s: mission %s, %.1f s simulated in %.1f s wall; run folder %s\n", scene->name.c_str(),
-                   std::string(firmware::toString(topo.mission().phase())).c_str(), t * 1e-6, wall_s, out_dir.c_str());
+  else std::printf("gatsbi-sitl: %s: %s mission %s, inspected %zu of %zu inspectable voxels (%.1f %%), %.0f m in %.1f min; "
+                   "%.1f s simulated in %.1f s wall; run folder %s\n",
+                   scene->name.c_str(), planner.c_str(), std::string(firmware::toString(topo.mission().phase())).c_str(),
+                   inspected_voxels, counts.inspectable_voxels, inspected_pct, distance_m, armed_us * 1e-6 / 60.0, t * 1e-6,
+                   wall_s, out_dir.c_str());
   if (flushed != exec::IoStatus::kOk) return 1;
   return mission_ok ? 0 : 1;
 }
