@@ -12,8 +12,8 @@ else()
 endif()
 configure_file(version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 
-add_library(gatsbi_firmware STATIC topology.cpp setup.cpp self_test.cpp flight_tasks.cpp waypoint_mission.cpp map_integrate.cpp ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
-target_link_libraries(gatsbi_firmware PUBLIC gatsbi_exec gatsbi_config gatsbi_log gatsbi_linux gatsbi_sim gatsbi_mavlink gatsbi_vlp16 gatsbi_map gatsbi_mission
+add_library(gatsbi_firmware STATIC topology.cpp setup.cpp self_test.cpp flight_tasks.cpp waypoint_mission.cpp map_integrate.cpp detector_setup.cpp ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+target_link_libraries(gatsbi_firmware PUBLIC gatsbi_exec gatsbi_config gatsbi_log gatsbi_linux gatsbi_sim gatsbi_mavlink gatsbi_vlp16 gatsbi_map gatsbi_mission gatsbi_vision
                       fcl gatsbi_octomap Eigen3::Eigen)
 
 add_executable(gatsbi main.cpp)

@@ -155,6 +155,7 @@ int fly(const std::string& config_path, double duration_s) {
   io.signing_key = setup.signing_key ? &*setup.signing_key : nullptr;
   io.unix_time_at_clock_zero_us = static_cast<std::uint64_t>(unix_now_us - clock.nowUs());
   io.echo_events = true;
+  io.detector_model_path = setup.detector_model_path;
   firmware::Topology topo(p, io, firmware::versionInfo().version);
   const auto problems = topo.build(setup.schedule);
   if (!problems.empty()) {

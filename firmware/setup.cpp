@@ -82,6 +82,7 @@ LoadedSetup loadSetup(const std::string& config_path) {
   }
 
   s.schedule_path = config::resolveBeside(config_path, s.params.exec.schedule_file);
+  if (!s.params.detector.model_file.empty()) s.detector_model_path = config::resolveBeside(config_path, s.params.detector.model_file);
   linux_io::FileText sched = linux_io::readTextFile(s.schedule_path, config::kMaxConfigBytes);
   if (!sched.text) {
     s.problems.push_back({config_path, {"exec.schedule_file", sched.error}});

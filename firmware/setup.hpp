@@ -22,6 +22,7 @@ struct LoadedSetup {
   std::vector<config::TaskEntry> schedule;
   std::string config_text;
   std::string schedule_path;
+  std::string detector_model_path;  // detector.model_file resolved beside the configuration
   // The MAVLink signing key, read and checked when mavlink.signing is on.
   std::optional<mavlink::SigningKey> signing_key;
   std::vector<SourcedProblem> problems;

@@ -142,7 +142,10 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
       map_(mapConfigFrom(params)),
       map_task_(map_sink_, map_),
       map_gate_(map_task_),
-      planner_telemetry_(map_gate_) {
+      planner_telemetry_(map_gate_),
+      ray_caster_(map_, params.map.max_range_m),
+      defect_logger_(writer_, io.defects) {
+  setUpDetector();
   telemetry_.addSource(link_task_);
   telemetry_.addSource(lidar_telemetry_);
   telemetry_.addSource(map_task_);
@@ -181,6 +184,25 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
   }
 }
 
+void Topology::setUpDetector() {
+  if (!params_.detector.enabled) return;
+  DetectorSetup d = firmware::setUpDetector(std::string(io_.detector_model_path), params_);
+  if (!d.ok()) {
+    // Fly without it, and say so (never a crash).
+    writer_.writeText(io_.clock.nowUs(), log::Severity::kWarning, "detector: off: " + d.reason);
+    if (io_.echo_events) std::printf("gatsbi: detector: off: %s\n", d.reason.c_str());
+    return;
+  }
+  detector_ = std::move(d.parts);
+  writer_.writeText(io_.clock.nowUs(), log::Severity::kInfo, "detector: " + d.summary);
+  if (io_.images == nullptr) {
+    writer_.writeText(io_.clock.nowUs(), log::Severity::kInfo, "detector: no camera feeds it in this build: idle");
+    return;
+  }
+  detector_->task.connect(*io_.images, detector_->camera, ray_caster_, defect_logger_);
+  detector_task_.set(&detector_->task);
+}
+
 std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> table) {
   std::vector<config::Problem> problems;
   struct Known {
@@ -195,6 +217,7 @@ std::vector<config::Problem> Topology::build(std::span<const config::TaskEntry> 
       {"setpoint_stream", &setpoint_task_, false},
       {"mission", &mission_task_, false},
       {"planner", &planner_task_, false},
+      {"detector", &detector_task_, false},
       {"lidar_rx", &lidar_task_, false},
       {"map_integrate", &map_gate_, false},
   };

@@ -24,6 +24,10 @@
 #include "core/mission/leg_source.hpp"
 #include "core/mission/planner.hpp"
 #include "firmware/flight_tasks.hpp"
+#include "core/vision/detector_task.hpp"
+#include "core/vision/image_source.hpp"
+#include "firmware/detector_setup.hpp"
+#include "firmware/detector_wiring.hpp"
 #include "firmware/inspection_tasks.hpp"
 #include "firmware/map_integrate.hpp"
 #include "firmware/waypoint_mission.hpp"
@@ -50,6 +54,12 @@ struct PlatformIo {
   mission::LegSource* route = nullptr;
   // A wall clock for the planner's computation figures (reports only; never logged). None: 0 s.
   const exec::Clock* wall_clock = nullptr;
+  // The pictures the camera takes (the SITL camera emulator; no camera driver in flight yet), the
+  // detector's model file (LoadedSetup::detector_model_path) and where its defects go besides the
+  // flight log (the SITL run folder's detections.json).
+  vision::ImageSource* images = nullptr;
+  std::string_view detector_model_path;
+  vision::DefectSink* defects = nullptr;
 };
 
 // Work units the planner counts per millisecond of its configured budgets (planner.*_budget_ms);
@@ -109,6 +119,8 @@ class Topology {
   const MapIntegrateTask& mapTask() const { return map_task_; }
   // The onboard inspection planner (null when flying fixed waypoints or a given route).
   const mission::InspectionPlanner* planner() const { return planner_.get(); }
+  // The crack detector (null when it is off or its model was refused).
+  const vision::DetectorTask* detector() const { return detector_ ? &detector_->task : nullptr; }
   map::SemanticMap& semanticMapForUpdate() { return map_; }
 
   // Writes the final counters and flushes the log.
@@ -143,6 +155,11 @@ class Topology {
   MapIntegrateTask map_task_;
   GatedTask map_gate_;
   PlannerTelemetry planner_telemetry_;
+  std::unique_ptr<DetectorParts> detector_;
+  MapRayCaster ray_caster_;
+  vision::DefectLogger defect_logger_;
+  DetectorShell detector_task_;
+  void setUpDetector();
 };
 
 }  // namespace gatsbi::firmware

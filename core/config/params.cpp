@@ -37,6 +37,7 @@ constexpr std::array kSections{
     Section{"planner", "GTSP viewpoint ordering, RRT* legs and the receding horizon."},
     Section{"vehicle", "The airframe's size and motion limits."},
     Section{"mission", "What to fly: a fixed test route for the bench instead of inspecting, and the end."},
+    Section{"detector", "The onboard crack detector that looks at every picture."},
     Section{"sitl", "The software-in-the-loop world; ignored in flight."},
 };
 
@@ -181,6 +182,11 @@ constexpr std::array kSchema{
                "Inspection time limit from take-off: then the mission returns home with what it has."),
     floatParam(GATSBI_PARAM(mission, link_loss_hold_s), "s", 5.0, 0.0, 600.0,
                "After the autopilot link comes back from a loss: hold this long, then return home."),
+    // [detector]
+    flagParam(GATSBI_PARAM(detector, enabled), true,
+              "Run the crack detector on the pictures (off: fly without it, nothing is logged about it)."),
+    textParam(GATSBI_PARAM(detector, model_file), TextFormat::kAny, "../models/crackdet-v1.gcm",
+              "The detector's model file, relative to this configuration file; a bad one is refused and the mission flies without it."),
     // [sitl]
     textParam(GATSBI_PARAM(sitl, scene), TextFormat::kNonEmpty, "arch_bridge",
               "Built-in scene name or mesh file of the simulated world."),

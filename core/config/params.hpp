@@ -156,6 +156,12 @@ struct Params {
     bool operator==(const Mission&) const = default;
   } mission;
 
+  struct Detector {
+    bool enabled = false;
+    std::string model_file;
+    bool operator==(const Detector&) const = default;
+  } detector;
+
   struct Sitl {
     std::string scene;
     std::uint64_t seed = 0;

@@ -393,7 +393,7 @@ TEST(LoadConfig, UnknownKeyIsRejectedWithTheSectionsKeys) {
 TEST(LoadConfig, UnknownSectionIsRejected) {
   EXPECT_THAT(problems("[veiw]\ncone_deg = 20\n"),
               ElementsAre("t.toml: veiw: unknown section (did you mean view?); the sections are exec, "
-                          "log, lidar, mavlink, view, camera, map, planner, vehicle, mission, sitl"));
+                          "log, lidar, mavlink, view, camera, map, planner, vehicle, mission, detector, sitl"));
   EXPECT_THAT(problems("[view.extra]\na = 1\n"),
               ElementsAre(HasSubstr("t.toml: view.extra: unknown key; [view] has")));
   EXPECT_THAT(problems("[[view]]\ncone_deg = 1\n"),

@@ -70,7 +70,7 @@ TEST(LoadSchedule, ShippedScheduleIsValidAndFitsTheFrame) {
     EXPECT_LE(worst_us, usable_us) << config;
   }
   for (const TaskEntry& t : s.tasks) {
-    const bool anytime = t.name == "mission" || t.name == "planner";
+    const bool anytime = t.name == "mission" || t.name == "planner" || t.name == "detector";
     EXPECT_EQ(t.kind, anytime ? TaskKind::kAnytime : TaskKind::kFixed) << t.name;
   }
 }
