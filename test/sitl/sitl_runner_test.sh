@@ -91,6 +91,20 @@ PY
     done
     n_img=$(ls "$work/run/images" | wc -l); [ "$n_img" -ge 1 ] || fail "no pictures in images/"
     check_folder "$work/run" 20
+    python3 - "$work/run" <<'PY' || exit 1
+import json, os, sys
+run = sys.argv[1]
+d = json.load(open(run + "/result.json"))
+dets = json.load(open(run + "/detections.json"))  # valid JSON, one object per defect
+assert d["detector"] is True, "the detector did not start"
+assert d["detector_pictures"] == d["captures"] and d["pictures_pending"] == 0, d
+assert len(dets) == d["detections"], (len(dets), d["detections"])
+for x in dets:
+    assert os.path.exists(run + "/" + x["crop"]), x["crop"]
+    assert x["face"] in ["+x", "-x", "+y", "-y", "+z", "-z"] and 0 < x["confidence"] <= 1, x
+print(f"PASS detector: {d['detections']} defects on {d['detector_pictures']} pictures, crack recall {d['crack_recall']}, "
+      f"{d['false_positives_per_image']} false positives per picture")
+PY
     ;;
   oracle)
     block_stl "$work/block.stl"

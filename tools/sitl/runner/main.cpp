@@ -9,13 +9,17 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <deque>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "core/mission/leg_source.hpp"
+#include "core/vision/defects.hpp"
+#include "core/vision/image_source.hpp"
 #include "drivers/linux/file_storage.hpp"
 #include "drivers/linux/monotonic_clock.hpp"
 #include "drivers/mavlink/sha256.hpp"
@@ -106,6 +110,140 @@ sitl::SensorPose sensorPose(const sitl::AutopilotEmulator& ap) {
   p.enu_from_sensor = r_enu_body * r_body_sensor;
   return p;
 }
+
+// The camera emulator's pictures as the executive's ImageSource (RGB8, the camera pose in the
+// optical frame), each kept with its crack mask until the detector releases it; and the sink that
+// scores the detector's defects against the planted cracks and collects them for detections.json.
+class SitlImages final : public vision::ImageSource, public vision::DefectSink {
+ public:
+  struct Scores {
+    std::uint64_t pictures = 0, pictures_with_cracks = 0, pictures_with_cracks_detected = 0;
+    std::uint64_t boxes = 0, true_boxes = 0, false_boxes = 0, unplaced = 0;
+    std::set<std::uint32_t> cracks_seen, cracks_detected;
+  };
+  void push(const sitl::CameraFrame& f, std::uint32_t index, exec::TimeUs t_us, std::string name) {
+    Slot s;
+    s.width = f.width_px;
+    s.height = f.height_px;
+    s.rgb.resize(static_cast<std::size_t>(f.width_px) * f.height_px * 3);
+    for (std::size_t i = 0; i < f.grey.size(); ++i) s.rgb[3 * i] = s.rgb[3 * i + 1] = s.rgb[3 * i + 2] = f.grey[i];
+    s.mask = f.mask;
+    for (const auto& c : f.cracks)
+      if (c.pixels >= kMinCrackPixels) s.cracks.push_back(c.id);
+    s.name = std::move(name);
+    s.capture.capture_index = index;
+    s.capture.t_us = t_us;
+    const Eigen::Vector3d z = f.pose.axis_unit.normalized();
+    Eigen::Vector3d x = z.cross(f.pose.up_unit);
+    if (x.norm() < 1e-9) x = z.cross(Eigen::Vector3d::UnitY());
+    x.normalize();
+    const Eigen::Vector3d y = z.cross(x);  // image down
+    Eigen::Matrix3d r;
+    r.col(0) = x;
+    r.col(1) = y;
+    r.col(2) = z;
+    const Eigen::Quaterniond q(r);
+    s.capture.pose.position_enu_m = {f.pose.position_enu_m.x(), f.pose.position_enu_m.y(), f.pose.position_enu_m.z()};
+    s.capture.pose.enu_from_camera = {q.w(), q.x(), q.y(), q.z()};
+    slots_.push_back(std::move(s));
+  }
+  bool next(vision::Capture& out) override {
+    for (Slot& s : slots_) {
+      if (s.handed) continue;
+      s.handed = true;
+      s.capture.image = {s.rgb.data(), static_cast<std::uint32_t>(s.width), static_cast<std::uint32_t>(s.height),
+                         static_cast<std::size_t>(s.width) * 3};
+      s.capture.image_name = s.name;
+      out = s.capture;
+      return true;
+    }
+    return false;
+  }
+  void release(const vision::Capture& c) override {
+    for (auto it = slots_.begin(); it != slots_.end(); ++it) {
+      if (it->handed && it->capture.capture_index == c.capture_index) {
+        slots_.erase(it);
+        return;
+      }
+    }
+  }
+  void onPicture(const vision::Capture& c, std::span<const vision::DefectEntry> defects) override {
+    const Slot* slot = nullptr;
+    for (const Slot& s : slots_)
+      if (s.handed && s.capture.capture_index == c.capture_index) slot = &s;
+    if (slot == nullptr) return;
+    ++scores_.pictures;
+    for (std::uint32_t id : slot->cracks) scores_.cracks_seen.insert(id);
+    bool found = false;
+    for (const vision::DefectEntry& e : defects) {
+      if (!crop_dir_.empty()) {  // the image crop of the defect, as detections.json names it
+        const vision::BoxPx crop = vision::cropBox(e.defect.crop_box_px, static_cast<std::uint32_t>(slot->width),
+                                                   static_cast<std::uint32_t>(slot->height));
+        std::vector<std::uint8_t> bytes(vision::cropPgmBytes(crop));
+        const std::size_t n = vision::writeCropPgm(c.image, crop, bytes);
+        const vision::CropName name = vision::cropFileName(e.capture_index, e.index);
+        if (n > 0) std::ofstream(crop_dir_ + std::string(name.view()), std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(n));
+      }
+      ++scores_.boxes;
+      entries_.push_back(e);
+      names_.push_back(slot->name);
+      const vision::BoxPx& b = e.defect.crop_box_px;
+      std::uint64_t hits = 0;
+      for (std::int32_t y = std::max<std::int32_t>(b.y_min, 0); y < std::min<std::int32_t>(b.y_max, slot->height); ++y)
+        for (std::int32_t x = std::max<std::int32_t>(b.x_min, 0); x < std::min<std::int32_t>(b.x_max, slot->width); ++x)
+          hits += slot->mask[static_cast<std::size_t>(y) * slot->width + x] != 0;
+      if (hits > 0) {
+        ++scores_.true_boxes;
+        found = true;
+      } else {
+        ++scores_.false_boxes;
+      }
+    }
+    if (!slot->cracks.empty()) {
+      ++scores_.pictures_with_cracks;
+      if (found) {
+        ++scores_.pictures_with_cracks_detected;
+        for (std::uint32_t id : slot->cracks) scores_.cracks_detected.insert(id);
+      }
+    }
+  }
+  const Scores& scores() const { return scores_; }
+  // Where crops go (the run folder; "crops/" is created beside): empty = none written.
+  void setRunFolder(const std::string& dir) {
+    crop_dir_ = dir;
+    ::mkdir((dir + "crops").c_str(), 0755);
+  }
+  std::size_t pending() const { return slots_.size(); }
+  // detections.json: one object per defect.
+  std::string json() const {
+    std::string out = "[";
+    char buf[2048];
+    for (std::size_t i = 0; i < entries_.size(); ++i) {
+      vision::DefectEntry e = entries_[i];
+      e.image = names_[i];
+      const std::size_t n = vision::formatDefectJson(e, buf);
+      out += (i ? ",\n" : "\n");
+      out.append(buf, n);
+    }
+    return out + "\n]\n";
+  }
+  static constexpr std::uint32_t kMinCrackPixels = 20;  // a crack counts as visible from this many mask pixels
+
+ private:
+  struct Slot {
+    int width = 0, height = 0;
+    std::vector<std::uint8_t> rgb, mask;
+    std::vector<std::uint32_t> cracks;
+    std::string name;
+    vision::Capture capture;
+    bool handed = false;
+  };
+  std::deque<Slot> slots_;
+  std::vector<vision::DefectEntry> entries_;
+  std::vector<std::string> names_;
+  Scores scores_;
+  std::string crop_dir_;
+};
 
 }  // namespace
 
@@ -322,11 +460,17 @@ int main(int argc, char** argv) {
   io.echo_events = false;
   io.route = route_source ? &*route_source : nullptr;
   io.wall_clock = &wall_clock;
+  SitlImages pictures;
+  pictures.setRunFolder(dir);
+  io.images = &pictures;
+  io.defects = &pictures;
+  io.detector_model_path = setup.detector_model_path;
   firmware::Topology topo(params, io, firmware::versionInfo().version);
   if (auto problems = topo.build(setup.schedule); !problems.empty()) {
     std::fputs(config::formatProblems(setup.schedule_path, problems).c_str(), stderr);
     return 2;
   }
+  const bool topo_detector = topo.detector() != nullptr;
   auto& sched = topo.scheduler();
   constexpr std::uint32_t kWorkUnitsPerUs = 10;  // lockstep: anytime budgets in work units
   static_assert(kWorkUnitsPerUs * 1000 == firmware::kPlannerWorkUnitsPerMs, "one work-unit rate for the planner and the scheduler");
@@ -382,9 +526,10 @@ int main(int argc, char** argv) {
       auto& vd = voxel_done[static_cast<std::size_t>(face_voxel[f])];
       if (vd == 0) vd = 1, ++inspected_voxels;
     }
-    if (images) {
+    if (images || topo_detector) {
       const sitl::CameraFrame frame = camera.render(pose);
-      if (sitl::writePgm(dir + "images/" + name, frame.width_px, frame.height_px, frame.grey)) image_bytes += frame.grey.size();
+      if (images && sitl::writePgm(dir + "images/" + name, frame.width_px, frame.height_px, frame.grey)) image_bytes += frame.grey.size();
+      if (topo_detector) pictures.push(frame, static_cast<std::uint32_t>(index), e.time_us, images ? std::string("images/") + name : std::string());
     }
   });
 
@@ -480,7 +625,8 @@ int main(int argc, char** argv) {
       faces_csv << '\n';
     }
   }
-  { std::ofstream(dir + "detections.json") << "[]\n"; }
+  { std::ofstream(dir + "detections.json") << pictures.json(); }
+  const auto& ds = pictures.scores();
 
   // Computation: the onboard planner's per-iteration figures (wall clock), or the baseline's
   // planning before take-off as its single iteration.
@@ -545,9 +691,17 @@ int main(int argc, char** argv) {
     r << "]";
   }
   if (!baseline_note.empty()) r << ", \"baseline\": " << jsonString(baseline_note);
+  r << ", \"detector\": " << (topo_detector ? "true" : "false") << ", \"detector_pictures\": " << ds.pictures
+    << ", \"detections\": " << ds.boxes << ", \"detections_true\": " << ds.true_boxes << ", \"detections_false\": " << ds.false_boxes
+    << ", \"false_positives_per_image\": " << num(ds.pictures ? static_cast<double>(ds.false_boxes) / ds.pictures : 0.0, 3)
+    << ", \"pictures_with_cracks\": " << ds.pictures_with_cracks << ", \"pictures_with_cracks_detected\": " << ds.pictures_with_cracks_detected
+    << ", \"cracks_seen\": " << ds.cracks_seen.size() << ", \"cracks_detected\": " << ds.cracks_detected.size()
+    << ", \"crack_recall\": " << num(ds.cracks_seen.empty() ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(ds.cracks_detected.size()) / ds.cracks_seen.size(), 3)
+    << ", \"pictures_pending\": " << pictures.pending();
   r << ", \"waypoints\": " << params.mission.waypoints.size()
     << ", \"waypoints_reached\": " << topo.mission().counters().waypoints_reached
     << ", \"leg_timeouts\": " << topo.mission().counters().leg_timeouts
+    << ", \"plan_wait_s\": " << num(topo.mission().counters().plan_waits * frame_us * 1e-6, 1)
     << ", \"exposed_faces\": " << counts.exposed_faces << ", \"inspectable_faces\": " << counts.inspectable_faces
     << ", \"map_infrastructure_voxels\": " << (mc.infra_uninspected + mc.infra_inspected)
     << ", \"map_infrastructure_in_truth\": " << map_infra_in_truth << ", \"map_infrastructure_listed\": " << map_infra_total
