@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace gatsbi::vision {
 
@@ -168,9 +169,17 @@ EngineError Engine::configure(const Model& model, const EngineConfig& config) {
       std::int32_t sum_w = 0;
       for (int k = 0; k < l.k_real; ++k) sum_w += wq[static_cast<std::size_t>(c) * l.k_real + k];
       bias[c] = op.biasQ(c);
-      // Wraparound is impossible: |Σw| ≤ 127 · 9 · 256 and |zp_in + 128| ≤ 255.
-      bias_raw[c] = bias[c] - zp_in * sum_w;
-      bias_u8[c] = bias[c] - (zp_in + 128) * sum_w;
+      // The zero-point folds are computed in 64 bits: a model file is outside input, and a bias
+      // near the int32 limits (valid on its own) would overflow once folded. Such a model is refused.
+      const std::int64_t raw = static_cast<std::int64_t>(bias[c]) - static_cast<std::int64_t>(zp_in) * sum_w;
+      const std::int64_t u8 = static_cast<std::int64_t>(bias[c]) - (static_cast<std::int64_t>(zp_in) + 128) * sum_w;
+      constexpr std::int64_t kMin = std::numeric_limits<std::int32_t>::min(), kMax = std::numeric_limits<std::int32_t>::max();
+      if (raw < kMin || raw > kMax || u8 < kMin || u8 > kMax) {
+        model_ = nullptr;
+        return EngineError::kModelInvalid;
+      }
+      bias_raw[c] = static_cast<std::int32_t>(raw);
+      bias_u8[c] = static_cast<std::int32_t>(u8);
       mult[c] = op.multiplierAt(c);
       shift[c] = op.shiftAt(c);
     }
