@@ -725,6 +725,13 @@ bool AutopilotLink::streamSetpoint(exec::TimeUs now_us) {
 
 // ---- transmit ----
 
+bool AutopilotLink::sendStatusText(std::uint8_t severity, std::string_view text) {
+  StatusText m;
+  m.severity = severity > 7 ? 7 : severity;
+  (void)m.setText(text);
+  return send(m);
+}
+
 template <Message M>
 bool AutopilotLink::send(const M& msg) {
   if (kLinkTxBufferBytes - tx_len_ < kMaxFrameLen) {

@@ -345,6 +345,9 @@ class AutopilotLink final : private FrameSink {
   CommandTicket land();
   CommandTicket returnToLaunch();
   CommandTicket triggerCamera();
+  // A STATUSTEXT to the ground station (through the autopilot, which forwards it): severity is
+  // MAV_SEVERITY (0 emergency .. 7 debug), text cut to 50 characters. False when it was not sent.
+  bool sendStatusText(std::uint8_t severity, std::string_view text);
   // Points the camera gimbal: MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW (1000) to the autopilot's gimbal
   // manager, all gimbal devices (param7 0), angles relative to the vehicle (flags 0).
   // pitch_rad: elevation of the camera axis, positive UP (−π/2: straight down); yaw_body_rad:

@@ -774,3 +774,26 @@ TEST(Link, SteadyStateDoesNotAllocate) {
 
 }  // namespace
 }  // namespace gatsbi::mavlink
+
+namespace gatsbi::mavlink {
+namespace {
+TEST(Link, StatusTextReachesThePeerCutTo50Characters) {
+  Rig r;
+  r.run(500'000);
+  ASSERT_TRUE(r.link.sendStatusText(4, "detector: off: unsupported model file version 2 (this build reads version 1)"));
+  r.run(100'000);
+  const auto frames = r.autopilot.framesOf(StatusText::kMsgId);
+  ASSERT_EQ(frames.size(), 1u);
+  StatusText m;
+  ASSERT_TRUE(decode(frames[0], m));
+  EXPECT_EQ(m.severity, 4);
+  EXPECT_EQ(m.textView(), std::string_view("detector: off: unsupported model file version 2 (t"));
+  EXPECT_TRUE(r.link.sendStatusText(42, "x"));  // severity clamped to debug (7)
+  r.run(100'000);
+  const auto frames2 = r.autopilot.framesOf(StatusText::kMsgId);
+  ASSERT_EQ(frames2.size(), 2u);
+  ASSERT_TRUE(decode(frames2[1], m));
+  EXPECT_EQ(m.severity, 7);
+}
+}  // namespace
+}  // namespace gatsbi::mavlink
