@@ -138,12 +138,6 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
 
 InspectionPlanner::~InspectionPlanner() = default;
 
-std::size_t InspectionPlanner::memoryBytes() const {
-  return generator_.memoryBytes() + static_cast<std::size_t>(capacityFor(settings_).max_vertices) *
-                                        static_cast<std::size_t>(capacityFor(settings_).max_vertices) * sizeof(gtsp::Cost) * 2 +
-         static_cast<std::size_t>(settings_.checker.max_cells) * 2;
-}
-
 bool InspectionPlanner::inBounds(const Eigen::Vector3d& p) const {
   return (p.array() >= bounds_min_enu_m_.array()).all() && (p.array() <= bounds_max_enu_m_.array()).all();
 }
@@ -240,7 +234,6 @@ void InspectionPlanner::step(exec::Budget& budget) {
       if (r.status != gtsp::Status::kOk) {
         ++counters_.build_failures;
         stage_ = Stage::kFrontier;
-        frontier_iteration_ = true;
       } else if (solve_work_ >= settings_.gtsp_work_units) {
         stage_ = Stage::kSnapshot;
       }
@@ -285,7 +278,6 @@ void InspectionPlanner::beginIteration(bool frontier) {
   if (iterations_.size() < iterations_.capacity()) iterations_.push_back(rec);
   iteration_wall_s_ = 0.0;
   iteration_start_s_ = vehicle_.t_s;
-  frontier_iteration_ = frontier;
   if (frontier) {
     tour_.clear();
     tour_next_ = 0;
@@ -326,7 +318,6 @@ void InspectionPlanner::stepBuild() {
   }
   // Nothing with a viewpoint: explore (the frontier search decides whether the mission is over).
   stage_ = Stage::kFrontier;
-  frontier_iteration_ = true;
   if (!iterations_.empty()) iterations_.back().frontier = true;
 }
 
@@ -468,15 +459,11 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
 
 void InspectionPlanner::stepTourLeg(exec::Budget& budget) {
   const bool period_over = vehicle_.t_s - iteration_start_s_ >= settings_.replan_period_s;
-  while (tour_next_ < tour_.size() && !stopStillUseful(tour_[tour_next_])) {
-    ++counters_.viewpoints_skipped;
-    ++tour_next_;
+  if (!(period_over && tour_next_ > 0)) {
+    serveTourLeg(budget);
+    if (leg_ready_ || tour_next_ < tour_.size()) return;  // a leg, or more stops to try next step
   }
-  if (tour_next_ >= tour_.size() || (period_over && tour_next_ > 0)) {
-    stage_ = Stage::kIdle;  // replan (the next step begins an iteration)
-    return;
-  }
-  serveTourLeg(budget);
+  stage_ = Stage::kIdle;  // replan (the next step begins an iteration)
 }
 
 void InspectionPlanner::serveTourLeg(exec::Budget& budget) {

@@ -104,7 +104,6 @@ struct IterationRecord {
   std::int32_t lazy_rounds = 0;
   std::int32_t pending_voxels = 0;
   std::int32_t deferred_voxels = 0;
-  std::uint64_t work_units = 0;
   double compute_s = 0.0;   // wall clock (when one was given), 0 otherwise
   double stage_s[10] = {};  // of which per stage (index: Stage)
   bool frontier = false;
@@ -179,7 +178,6 @@ class InspectionPlanner final : public LegSource {
   // One line for the log: "stage=... iterations=... legs=..." (no wall-clock figure: the flight log
   // of a SITL run must not depend on the host's speed).
   std::size_t describe(std::span<char> out) const;
-  std::size_t memoryBytes() const;
 
  private:
   struct TourStop {
@@ -231,7 +229,6 @@ class InspectionPlanner final : public LegSource {
   bool leg_ready_ = false;
   bool home_reached_ = false;
   bool going_home_ = false;
-  bool frontier_iteration_ = false;
   Leg pending_leg_;
   VehicleView vehicle_;
   bool have_vehicle_ = false;

@@ -29,42 +29,7 @@ Vec3 takeoffPoint(const Scene& scene, const BaselineOptions& options) {
 }
 
 bool segmentTouchesState(const VoxelGrid& grid, const Vec3& a, const Vec3& b, VoxelState s) {
-  // Amanatides–Woo walk over every voxel the segment a -> b passes through.
-  const double r = grid.resolution_m();
-  VoxelKey v = grid.keyOf(a);
-  const VoxelKey end = grid.keyOf(b);
-  const Vec3 d = b - a;
-  int step[3];
-  double t_max[3], t_delta[3];
-  std::int32_t* coord[3] = {&v.i, &v.j, &v.k};
-  for (int ax = 0; ax < 3; ++ax) {
-    if (d[ax] > 0) {
-      step[ax] = 1;
-      t_max[ax] = ((*coord[ax] + 1) * r - a[ax]) / d[ax];
-      t_delta[ax] = r / d[ax];
-    } else if (d[ax] < 0) {
-      step[ax] = -1;
-      t_max[ax] = (*coord[ax] * r - a[ax]) / d[ax];
-      t_delta[ax] = -r / d[ax];
-    } else {
-      step[ax] = 0;
-      t_max[ax] = INFINITY;
-      t_delta[ax] = INFINITY;
-    }
-  }
-  const std::size_t max_steps =
-      static_cast<std::size_t>(std::abs(end.i - v.i) + std::abs(end.j - v.j) + std::abs(end.k - v.k)) + 3;
-  for (std::size_t n = 0; n < max_steps; ++n) {
-    if (grid.state(v) == s) return true;
-    if (v == end) return false;
-    int ax = 0;
-    if (t_max[1] < t_max[ax]) ax = 1;
-    if (t_max[2] < t_max[ax]) ax = 2;
-    if (t_max[ax] > 1.0) return false;
-    *coord[ax] += step[ax];
-    t_max[ax] += t_delta[ax];
-  }
-  return false;
+  return grid.walkSegment(a, b, [&](const VoxelKey& v) { return grid.state(v) == s; });
 }
 
 std::vector<VoxelFace> expectedFaces(const VoxelGrid& truth, const mission::Route& route, const ViewParams& view) {

@@ -501,7 +501,6 @@ int main(int argc, char** argv) {
   std::vector<std::uint8_t> voxel_done(static_cast<std::size_t>(voxel_ids), 0);
   std::size_t inspected_voxels = 0;
   std::int32_t captures = 0;
-  std::size_t image_bytes = 0;
   double distance_m = 0;
   const bool gimbal = params.camera.mount == config::CameraMount::kGimbal;
   const double fixed_pitch = params.camera.mount == config::CameraMount::kUp     ? M_PI / 2
@@ -528,7 +527,7 @@ int main(int argc, char** argv) {
     }
     if (images || topo_detector) {
       const sitl::CameraFrame frame = camera.render(pose);
-      if (images && sitl::writePgm(dir + "images/" + name, frame.width_px, frame.height_px, frame.grey)) image_bytes += frame.grey.size();
+      if (images) (void)sitl::writePgm(dir + "images/" + name, frame.width_px, frame.height_px, frame.grey);
       if (topo_detector) pictures.push(frame, static_cast<std::uint32_t>(index), e.time_us, images ? std::string("images/") + name : std::string());
     }
   });

@@ -204,40 +204,7 @@ std::vector<VoxelFace> VoxelGrid::exposedFaces() const {
 }
 
 bool VoxelGrid::segmentFree(const Vec3& a, const Vec3& b, const VoxelKey* skip) const {
-  // Amanatides–Woo walk from a to b.
-  VoxelKey v = keyOf(a);
-  const VoxelKey end = keyOf(b);
-  const Vec3 d = b - a;
-  int step[3];
-  double t_max[3], t_delta[3];
-  std::int32_t* coord[3] = {&v.i, &v.j, &v.k};
-  for (int ax = 0; ax < 3; ++ax) {
-    if (d[ax] > 0) {
-      step[ax] = 1;
-      t_max[ax] = ((*coord[ax] + 1) * r_ - a[ax]) / d[ax];
-      t_delta[ax] = r_ / d[ax];
-    } else if (d[ax] < 0) {
-      step[ax] = -1;
-      t_max[ax] = (*coord[ax] * r_ - a[ax]) / d[ax];
-      t_delta[ax] = -r_ / d[ax];
-    } else {
-      step[ax] = 0;
-      t_max[ax] = INFINITY;
-      t_delta[ax] = INFINITY;
-    }
-  }
-  const std::size_t max_steps = static_cast<std::size_t>(std::abs(end.i - v.i) + std::abs(end.j - v.j) + std::abs(end.k - v.k)) + 3;
-  for (std::size_t n = 0; n < max_steps; ++n) {
-    if (occupied(v) && !(skip != nullptr && v == *skip)) return false;
-    if (v == end) return true;
-    int ax = 0;
-    if (t_max[1] < t_max[ax]) ax = 1;
-    if (t_max[2] < t_max[ax]) ax = 2;
-    if (t_max[ax] > 1.0) return true;  // b reached
-    *coord[ax] += step[ax];
-    t_max[ax] += t_delta[ax];
-  }
-  return true;
+  return !walkSegment(a, b, [&](const VoxelKey& v) { return occupied(v) && !(skip != nullptr && v == *skip); });
 }
 
 bool VoxelGrid::positionFree(const Vec3& p, double clearance_m) const {

@@ -8,6 +8,8 @@
 // by closed surfaces (the inside of a closed box girder or a silo, the layer below the ground plane;
 // the flood of outside air starts from the region's top layer) is marked kEnclosed: occupied for line of sight and clearance, never counted as an object voxel.
 #include <array>
+#include <cstdlib>
+#include <limits>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -82,6 +84,10 @@ class VoxelGrid {
 
   // True when the segment a → b passes through no occupied voxel except `skip` (voxel walk).
   bool segmentFree(const Vec3& a_enu_m, const Vec3& b_enu_m, const VoxelKey* skip = nullptr) const;
+  // Visits every voxel the segment a -> b passes through, in order (Amanatides–Woo walk), until
+  // stop(voxel) returns true; returns whether it did.
+  template <class Stop>
+  bool walkSegment(const Vec3& a_enu_m, const Vec3& b_enu_m, Stop&& stop) const;
   // True when no occupied voxel comes within clearance_m of p (and p's own voxel is free).
   bool positionFree(const Vec3& p_enu_m, double clearance_m) const;
 
@@ -97,6 +103,44 @@ class VoxelGrid {
   std::vector<VoxelKey> infrastructure_;
   std::array<std::size_t, 4> counts_{};
 };
+
+template <class Stop>
+bool VoxelGrid::walkSegment(const Vec3& a, const Vec3& b, Stop&& stop) const {
+  VoxelKey v = keyOf(a);
+  const VoxelKey end = keyOf(b);
+  const Vec3 d = b - a;
+  int step[3];
+  double t_max[3], t_delta[3];
+  std::int32_t* coord[3] = {&v.i, &v.j, &v.k};
+  for (int ax = 0; ax < 3; ++ax) {
+    if (d[ax] > 0) {
+      step[ax] = 1;
+      t_max[ax] = ((*coord[ax] + 1) * r_ - a[ax]) / d[ax];
+      t_delta[ax] = r_ / d[ax];
+    } else if (d[ax] < 0) {
+      step[ax] = -1;
+      t_max[ax] = (*coord[ax] * r_ - a[ax]) / d[ax];
+      t_delta[ax] = -r_ / d[ax];
+    } else {
+      step[ax] = 0;
+      t_max[ax] = std::numeric_limits<double>::infinity();
+      t_delta[ax] = std::numeric_limits<double>::infinity();
+    }
+  }
+  const std::size_t max_steps =
+      static_cast<std::size_t>(std::abs(end.i - v.i) + std::abs(end.j - v.j) + std::abs(end.k - v.k)) + 3;
+  for (std::size_t n = 0; n < max_steps; ++n) {
+    if (stop(v)) return true;
+    if (v == end) return false;
+    int ax = 0;
+    if (t_max[1] < t_max[ax]) ax = 1;
+    if (t_max[2] < t_max[ax]) ax = 2;
+    if (t_max[ax] > 1.0) return false;  // b reached
+    *coord[ax] += step[ax];
+    t_max[ax] += t_delta[ax];
+  }
+  return false;
+}
 
 // The CONTRACT's rule: does a picture at camera position p with optical axis a inspect face f?
 // distance_m and angle_rad (between n and p − c) are written when given, whatever the outcome.
