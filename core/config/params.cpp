@@ -145,6 +145,8 @@ constexpr std::array kSchema{
              "Most BN voxels one planning iteration takes (capacity; the rest waits for the next)."),
     intParam(GATSBI_PARAM(planner, max_gtsp_vertices), "", 3000, 16, 20000,
              "Capacity of the GTSP instance (vertices); memory grows with its square."),
+    floatParam(GATSBI_PARAM(planner, stop_cost_s), "s", 2.0, 0.0, 60.0,
+               "Time one picture stop costs (arrive, settle, trigger); tours trade it against distance."),
     // [vehicle]
     floatParam(GATSBI_PARAM(vehicle, radius_m), "m", 0.6, 0.05, 5.0,
                "Radius of a sphere that encloses the airframe with its propellers."),

@@ -128,6 +128,7 @@ struct Params {
     double horizon_m = 0.0;
     std::uint32_t max_voxels = 0;
     std::uint32_t max_gtsp_vertices = 0;
+    double stop_cost_s = 0.0;
     bool operator==(const Planner&) const = default;
   } planner;
 

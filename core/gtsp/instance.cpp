@@ -39,6 +39,7 @@ void Instance::reset(ClusterModel model) {
   m_ = 0;
   memberships_ = 0;
   start_ = kNoVertex;
+  visit_cost_ = 0.0;
   asymmetric_pairs_ = 0;
   member_start_[0] = 0;
   std::fill(cluster_size_.begin(), cluster_size_.end(), 0);
@@ -145,6 +146,22 @@ Status Instance::makeOpenPathFromStart() {
   for (VertexId u = 0; u < n_; ++u) {
     if (u != start_) setCost(u, start_, 0.0);
   }
+  return Status::kOk;
+}
+
+Status Instance::addVisitCost(Cost per_visit) {
+  if (!std::isfinite(per_visit) || per_visit < 0.0) return Status::kInvalidCost;
+  if (per_visit == 0.0) return Status::kOk;
+  const Cost half = 0.5 * per_visit;
+  for (VertexId u = 0; u < n_; ++u) {
+    Cost* row = costs_.data() + static_cast<std::size_t>(u) * stride_;
+    const Cost from_part = u == start_ ? 0.0 : half;
+    for (VertexId v = 0; v < n_; ++v) {
+      if (v == u || row[v] == kInfiniteCost) continue;
+      setCost(u, v, row[v] + from_part + (v == start_ ? 0.0 : half));
+    }
+  }
+  visit_cost_ += per_visit;
   return Status::kOk;
 }
 

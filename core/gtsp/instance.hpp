@@ -5,6 +5,7 @@
 //
 // Memory: everything is allocated in the constructor for the given Capacity (the cost matrix is
 // max_vertices^2 Costs); no call after that allocates. Overflow is rejected with a Status.
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -38,6 +39,19 @@ class Instance {
   // Turns the closed tour into an open path from the start: every edge into the start vertex
   // costs 0 (makes the instance asymmetric). Call after the vertices are added.
   Status makeOpenPathFromStart();
+  // A cost per visit (metres: e.g. the time a stop takes at cruise speed), so that tours with
+  // fewer stops win when stops cost time. Half of it is added at each end of every finite edge that
+  // is not the start (symmetric instances stay symmetric; a closed tour pays it once per visited
+  // vertex). Call after the vertices are added and before makeOpenPathFromStart(); a negative or
+  // non-finite cost is refused. setCost() takes whole edge costs: a caller that replaces an edge's
+  // travel part adds edgeVisitCost() itself.
+  Status addVisitCost(Cost per_visit);
+  Cost visitCost() const { return visit_cost_; }
+  Cost edgeVisitCost(VertexId from, VertexId to) const {
+    return 0.5 * visit_cost_ * (static_cast<double>(from != start_) + static_cast<double>(to != start_));
+  }
+  // The edge without its visit part (never below 0: edges into the start of an open path are 0).
+  Cost travelCost(VertexId from, VertexId to) const { return std::max(0.0, cost(from, to) - edgeVisitCost(from, to)); }
 
   // Overrides one directed edge (e.g. with an RRT* length, or kInfiniteCost for no path).
   Status setCost(VertexId from, VertexId to, Cost cost);
@@ -91,6 +105,7 @@ class Instance {
   std::int32_t m_ = 0;
   std::int32_t memberships_ = 0;
   VertexId start_ = kNoVertex;
+  Cost visit_cost_ = 0.0;
   std::int64_t asymmetric_pairs_ = 0;  // unordered pairs {a, b} with cost(a, b) != cost(b, a)
   std::vector<Cost> costs_;
   std::vector<Point3> points_;

@@ -114,6 +114,11 @@ BuildReport GtspBuilder::build(const ViewpointGenerator& generator, const Eigen:
     r.status = BuildStatus::kNothingToInspect;
     return r;
   }
+  if (const gtsp::Status vs = instance.addVisitCost(config.visit_cost_m); vs != gtsp::Status::kOk) {
+    r.status = BuildStatus::kInstanceError;
+    r.instance_status = vs;
+    return r;
+  }
   if (config.open_path) instance.makeOpenPathFromStart();
   r.instance_status = instance.validate();
   return r;

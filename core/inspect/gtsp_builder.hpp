@@ -32,6 +32,9 @@ enum class Reduction : std::uint8_t { kPaper = 0, kCovering = 1 };
 struct BuildConfig {
   Reduction reduction = Reduction::kPaper;
   bool open_path = true;
+  // Cost of one stop in metres (Instance::addVisitCost): the time a picture takes (arrive, settle,
+  // trigger) at cruise speed. 0: the paper's pure distance.
+  double visit_cost_m = 0.0;
 };
 
 enum class BuildStatus : std::uint8_t {

@@ -295,7 +295,7 @@ void InspectionPlanner::beginIteration(bool frontier) {
 
 void InspectionPlanner::stepBuild() {
   const inspect::BuildReport r =
-      builder_.build(generator_, vehicle_.position_enu_m, {settings_.reduction, true}, instance_);
+      builder_.build(generator_, vehicle_.position_enu_m, {settings_.reduction, true, settings_.stop_cost_m}, instance_);
   if (!iterations_.empty()) {
     IterationRecord& rec = iterations_.back();
     rec.bn_voxels = static_cast<std::int32_t>(generator_.voxels().size());

@@ -57,6 +57,7 @@ struct PlannerSettings {
   // kPaper: the paper's reduction exactly, a vertex per (viewpoint, BN voxel) pair (Solver).
   inspect::Reduction reduction = inspect::Reduction::kCovering;
   std::int32_t max_gtsp_vertices = 3000;
+  double stop_cost_m = 0.0;           // one picture stop in metres of flight (BuildConfig::visit_cost_m)
   gtsp::SolverConfig solver;          // capacity filled in from max_gtsp_vertices
   motion::PlannerConfig legs;         // RRT* + shortcut per leg
   motion::CheckerConfig checker;

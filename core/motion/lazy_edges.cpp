@@ -89,7 +89,7 @@ LazyResult LazyEdgeEvaluator::run(gtsp::Instance& instance, gtsp::TourSolver& so
     d.tour_cost_after = d.tour_cost_before;
     if (wasEvaluated(from, to)) {
       d.verdict = LegVerdict::kKnown;
-      d.planned_m = instance.cost(from, to);
+      d.planned_m = instance.travelCost(from, to);
       d.ratio = euclid > 0.0 ? d.planned_m / euclid : 1.0;
       d.plan_status = PlanStatus::kSolved;
       res.planned_m = d.planned_m;
@@ -125,13 +125,16 @@ LazyResult LazyEdgeEvaluator::run(gtsp::Instance& instance, gtsp::TourSolver& so
     }
     // The Euclidean estimate was poor: use the planned length and re-solve.
     d.verdict = LegVerdict::kUpdated;
-    const double euclid_back = instance.cost(to, from);
-    gtsp::Status st = instance.setCost(from, to, leg.length_m);
-    if (st == gtsp::Status::kOk) st = solver.updateCost(from, to, leg.length_m);
+    // Edges carry the instance's visit cost on top of the travel: keep it on the new length.
+    const double euclid_back = instance.travelCost(to, from);
+    const double cost_there = leg.length_m + instance.edgeVisitCost(from, to);
+    const double cost_back = leg.length_m + instance.edgeVisitCost(to, from);
+    gtsp::Status st = instance.setCost(from, to, cost_there);
+    if (st == gtsp::Status::kOk) st = solver.updateCost(from, to, cost_there);
     evaluated_[static_cast<std::size_t>(evaluated_count_++)] = {from, to};
     if (st == gtsp::Status::kOk && config_.symmetric_update && std::abs(euclid_back - euclid) <= 1e-9 * std::max(1.0, euclid)) {
-      st = instance.setCost(to, from, leg.length_m);
-      if (st == gtsp::Status::kOk) st = solver.updateCost(to, from, leg.length_m);
+      st = instance.setCost(to, from, cost_back);
+      if (st == gtsp::Status::kOk) st = solver.updateCost(to, from, cost_back);
       evaluated_[static_cast<std::size_t>(evaluated_count_++)] = {to, from};
     }
     if (st != gtsp::Status::kOk) {

@@ -121,6 +121,35 @@ TEST(GtspCoverSolver, DeterministicWarmStartableAndAllocationFree) {
   EXPECT_EQ(exec::allocationCount(), before);
 }
 
+TEST(GtspCoverSolver, AVisitCostPrefersFewerStopsThatSeeMore) {
+  // Two clusters: each has a private viewpoint on the way (1 m and 2 m out), and one viewpoint a
+  // little further covers both. By distance the two private stops win (open path 1 + 1 = 2 m vs
+  // 2.5 m); with a 3 m cost per stop the single stop wins (2.5 + 3 vs 2 + 6).
+  for (const double visit_m : {0.0, 3.0}) {
+    Instance inst(cap(8, 4, 16));
+    inst.reset(ClusterModel::kCovering);
+    const ClusterId c0[] = {0}, c1[] = {1}, both[] = {0, 1};
+    ASSERT_EQ(inst.addCoveringVertex(c0, Point3{1, 0, 0}), Status::kOk);
+    ASSERT_EQ(inst.addCoveringVertex(c1, Point3{2, 0, 0}), Status::kOk);
+    VertexId shared = kNoVertex, start = kNoVertex;
+    ASSERT_EQ(inst.addCoveringVertex(both, Point3{0, 2.5, 0}, &shared), Status::kOk);
+    ASSERT_EQ(inst.addStartVertex(Point3{0, 0, 0}, &start), Status::kOk);
+    ASSERT_EQ(inst.addVisitCost(visit_m), Status::kOk);
+    ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+    CoverSolver solver(config(cap(8, 4, 16)));
+    ASSERT_EQ(solver.load(inst), Status::kOk);
+    exec::Budget budget = exec::Budget::work(100'000);
+    const SolveResult r = solver.solve(budget);
+    ASSERT_EQ(inst.checkTour(r.tour), Status::kOk);
+    if (visit_m == 0.0) {
+      EXPECT_EQ(r.tour.size(), 3u);
+    } else {
+      ASSERT_EQ(r.tour.size(), 2u);
+      EXPECT_EQ(r.tour[1], shared);
+    }
+  }
+}
+
 TEST(GtspCoverSolver, StartVertexAndDegenerateInputs) {
   const Scene scene = makeScene(20, 40, 20.0, 2);
   Instance inst(cap(100, 32, 2000));

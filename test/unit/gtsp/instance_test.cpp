@@ -82,6 +82,30 @@ TEST(GtspInstance, StartVertexGetsItsOwnClusterAndOpenPathZeroesReturnEdges) {
   EXPECT_EQ(inst.checkTour(with_start), Status::kOk);
 }
 
+TEST(GtspInstance, VisitCostIsPaidOncePerVisitedVertexAndStaysSymmetric) {
+  Instance inst(cap(8, 4));
+  VertexId a = kNoVertex, b = kNoVertex, s = kNoVertex;
+  ASSERT_EQ(inst.addVertex(0, Point3{3, 0, 0}, &a), Status::kOk);
+  ASSERT_EQ(inst.addVertex(1, Point3{3, 4, 0}, &b), Status::kOk);
+  ASSERT_EQ(inst.addStartVertex(Point3{0, 0, 0}, &s), Status::kOk);
+  EXPECT_EQ(inst.addVisitCost(-1.0), Status::kInvalidCost);
+  EXPECT_EQ(inst.addVisitCost(std::nan("")), Status::kInvalidCost);
+  ASSERT_EQ(inst.addVisitCost(2.0), Status::kOk);
+  EXPECT_TRUE(inst.isSymmetric());
+  EXPECT_EQ(inst.isSymmetric(), inst.isSymmetricSlow());
+  EXPECT_DOUBLE_EQ(inst.cost(a, b), 4.0 + 2.0);  // half at each end
+  EXPECT_DOUBLE_EQ(inst.cost(s, a), 3.0 + 1.0);  // the start pays nothing
+  EXPECT_DOUBLE_EQ(inst.travelCost(a, b), 4.0);
+  EXPECT_DOUBLE_EQ(inst.travelCost(s, a), 3.0);
+  // A closed tour s -> a -> b -> s: 3 + 4 + 5 of travel, two visits.
+  const VertexId tour[] = {s, a, b};
+  EXPECT_DOUBLE_EQ(inst.tourCost(tour), 12.0 + 2 * 2.0);
+  ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  EXPECT_DOUBLE_EQ(inst.travelCost(b, s), 0.0);
+  inst.reset();
+  EXPECT_DOUBLE_EQ(inst.visitCost(), 0.0);
+}
+
 TEST(GtspInstance, CapacityOverflowIsRejected) {
   Instance inst(cap(2, 2));
   EXPECT_EQ(inst.addVertex(0), Status::kOk);
