@@ -97,6 +97,13 @@ bool NodeGrid::insert(const Vec3& p_m) {
   if (size_ >= capacity()) return false;
   const std::int32_t id = size_++;
   pos_[static_cast<std::size_t>(id)] = p_m;
+  if (id == 0) {
+    points_lo_m_ = p_m;
+    points_hi_m_ = p_m;
+  } else {
+    points_lo_m_ = {std::min(points_lo_m_.x, p_m.x), std::min(points_lo_m_.y, p_m.y), std::min(points_lo_m_.z, p_m.z)};
+    points_hi_m_ = {std::max(points_hi_m_.x, p_m.x), std::max(points_hi_m_.y, p_m.y), std::max(points_hi_m_.z, p_m.z)};
+  }
   if (size_ >= rebuild_at_) {
     rebuild();
     rebuild_at_ = rebuild_at_ > std::numeric_limits<std::int32_t>::max() / 3 * 2 ? std::numeric_limits<std::int32_t>::max()
@@ -112,7 +119,8 @@ bool NodeGrid::insert(const Vec3& p_m) {
 }
 
 template <typename Skip, typename F>
-void NodeGrid::forShell(std::int32_t ci, std::int32_t cj, std::int32_t ck, std::int32_t ring, Skip&& skip, F&& f) const {
+void NodeGrid::forShell(std::int32_t ci, std::int32_t cj, std::int32_t ck, std::int32_t ring, const std::int32_t* lo,
+                        const std::int32_t* hi, Skip&& skip, F&& f) const {
   const auto visit = [&](std::int32_t i, std::int32_t j, std::int32_t k) {
     if (skip(i, j, k)) return;
     ++buckets_visited_;
@@ -122,12 +130,12 @@ void NodeGrid::forShell(std::int32_t ci, std::int32_t cj, std::int32_t ck, std::
     for (std::int32_t id = head_[b]; id >= 0; id = next_[static_cast<std::size_t>(id)]) f(id, pos_[static_cast<std::size_t>(id)]);
   };
   if (ring == 0) {
-    visit(ci, cj, ck);
+    if (ci >= lo[0] && ci <= hi[0] && cj >= lo[1] && cj <= hi[1] && ck >= lo[2] && ck <= hi[2]) visit(ci, cj, ck);
     return;
   }
-  const std::int32_t i0 = std::max(ci - ring, 0), i1 = std::min(ci + ring, nx_ - 1);
-  const std::int32_t j0 = std::max(cj - ring, 0), j1 = std::min(cj + ring, ny_ - 1);
-  const std::int32_t k0 = std::max(ck - ring, 0), k1 = std::min(ck + ring, nz_ - 1);
+  const std::int32_t i0 = std::max(ci - ring, lo[0]), i1 = std::min(ci + ring, hi[0]);
+  const std::int32_t j0 = std::max(cj - ring, lo[1]), j1 = std::min(cj + ring, hi[1]);
+  const std::int32_t k0 = std::max(ck - ring, lo[2]), k1 = std::min(ck + ring, hi[2]);
   for (std::int32_t k = k0; k <= k1; ++k) {
     const bool kface = k == ck - ring || k == ck + ring;
     for (std::int32_t j = j0; j <= j1; ++j) {
@@ -135,8 +143,8 @@ void NodeGrid::forShell(std::int32_t ci, std::int32_t cj, std::int32_t ck, std::
       if (kface || jface) {
         for (std::int32_t i = i0; i <= i1; ++i) visit(i, j, k);
       } else {
-        if (ci - ring >= 0) visit(ci - ring, j, k);
-        if (ci + ring < nx_) visit(ci + ring, j, k);
+        if (ci - ring >= lo[0] && ci - ring <= hi[0]) visit(ci - ring, j, k);
+        if (ci + ring <= hi[0] && ci + ring >= lo[0]) visit(ci + ring, j, k);
       }
     }
   }
@@ -166,8 +174,18 @@ std::int32_t NodeGrid::nearestK(const Vec3& q_m, std::int32_t k, std::int32_t* i
   };
   const double face = std::min({faceGap(qc.x, bounds_.min_m.x, ci), faceGap(qc.y, bounds_.min_m.y, cj), faceGap(qc.z, bounds_.min_m.z, ck)});
   std::int32_t count = 0;
-  const std::int32_t max_ring = std::max({nx_, ny_, nz_});
-  for (std::int32_t ring = 0; ring <= max_ring; ++ring) {
+  // Only the buckets of the points' bounding box can hold a point: rings that do not reach it are
+  // empty, and rings beyond its far corner hold nothing more.
+  std::int32_t lo[3], hi[3];
+  cellOf(points_lo_m_, lo[0], lo[1], lo[2]);
+  cellOf(points_hi_m_, hi[0], hi[1], hi[2]);
+  const std::int32_t c[3] = {ci, cj, ck};
+  std::int32_t first_ring = 0, max_ring = 0;
+  for (int a = 0; a < 3; ++a) {
+    first_ring = std::max({first_ring, lo[a] - c[a], c[a] - hi[a]});
+    max_ring = std::max({max_ring, hi[a] - c[a], c[a] - lo[a]});
+  }
+  for (std::int32_t ring = first_ring; ring <= max_ring; ++ring) {
     if (ring > 0 && count == k) {
       const double lb = (ring - 1) * cell_m_ + face - outside;
       if (lb > 0.0 && lb * lb > d2[count - 1]) break;
@@ -182,7 +200,7 @@ std::int32_t NodeGrid::nearestK(const Vec3& q_m, std::int32_t k, std::int32_t* i
       const double gx = gap(q_m.x, bounds_.min_m.x, i), gy = gap(q_m.y, bounds_.min_m.y, j), gz = gap(q_m.z, bounds_.min_m.z, kk);
       return gx * gx + gy * gy + gz * gz > d2[count - 1];
     };
-    forShell(ci, cj, ck, ring, skip, [&](std::int32_t id, const Vec3& pt) {
+    forShell(ci, cj, ck, ring, lo, hi, skip, [&](std::int32_t id, const Vec3& pt) {
       const double d = squaredDistance(q_m, pt);
       if (count == k && (d > d2[count - 1] || (d == d2[count - 1] && id > ids[count - 1]))) return;
       std::int32_t p = count < k ? count++ : count - 1;

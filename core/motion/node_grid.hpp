@@ -6,7 +6,9 @@
 // solution they all fall in the informed ellipsoid), and every point is packed in bucket order (a counting sort: contiguous memory
 // per bucket, so a query streams through it); points inserted after a rebuild go to an intrusive
 // list per bucket until the next one. Insertion is amortised O(1), nothing is allocated, and a
-// query touches a few dozen buckets whether the tree holds 50 or 50 000 nodes.
+// query touches a few dozen buckets whether the tree holds 50 or 50 000 nodes. Shells are clipped
+// to the buckets of the points' bounding box (empty buckets beyond it are never visited), which
+// keeps a query from a region the tree has not reached yet cheap.
 //
 // Memory: all in the constructor, for max_points (positions, packed copy, list links and
 // 4 x max_points buckets: ~48 bytes per point). Deterministic: ties are broken by id.
@@ -42,9 +44,11 @@ class NodeGrid {
     return i + static_cast<std::int64_t>(nx_) * (j + static_cast<std::int64_t>(ny_) * k);
   }
   void cellOf(const Vec3& p, std::int32_t& i, std::int32_t& j, std::int32_t& k) const;
-  // Visits the shell of buckets at Chebyshev distance `ring` around (ci, cj, ck).
+  // Visits the shell of buckets at Chebyshev distance `ring` around (ci, cj, ck), clipped to the
+  // buckets [lo, hi] (per axis) that can hold a point.
   template <typename Skip, typename F>
-  void forShell(std::int32_t ci, std::int32_t cj, std::int32_t ck, std::int32_t ring, Skip&& skip, F&& f) const;
+  void forShell(std::int32_t ci, std::int32_t cj, std::int32_t ck, std::int32_t ring, const std::int32_t* lo,
+                const std::int32_t* hi, Skip&& skip, F&& f) const;
 
   Aabb bounds_;
   struct Packed {
@@ -62,6 +66,10 @@ class NodeGrid {
   double inv_cell_ = 1.0;
   std::int32_t rebuild_at_ = 0;
   std::int32_t recent_from_ = 0;  // first id inserted since the last rebuild
+  // Bounding box of every point inserted since reset(): no bucket outside it holds a point, so a
+  // query far from the tree (a sample in a region it has not reached) skips the empty shells.
+  Vec3 points_lo_m_;
+  Vec3 points_hi_m_;
   mutable std::uint64_t buckets_visited_ = 0;
 };
 

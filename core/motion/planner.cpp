@@ -46,6 +46,18 @@ PlannerResult PointToPointPlanner::planCapped(const Vec3& start_m, const Vec3& g
     r.rrt = rrt_.plan(start_m, goal_m, rrt_budget);
     budget.charge(rrt_budget.workUsed());
     time_stop = rrt_budget.timeLeftUs() == 0;
+    // Stopped by the clock without a path: the shortening's share has nothing to work on, so most
+    // of it goes to the same search (the tree and the sample sequence continue).
+    const std::uint64_t rrt_cap = std::min(rrt_work, configured);
+    if (config_.late_search_fraction > 0.0 && r.rrt.status == PlanStatus::kNoPathWithinBudget && time_stop &&
+        !r.rrt.pool_full && !budget.exhausted() && rrt_budget.workUsed() < rrt_cap) {
+      const std::uint64_t first_work = r.rrt.work_used;
+      exec::Budget late = childBudget(budget, clock_, config_.late_search_fraction, rrt_cap - rrt_budget.workUsed());
+      r.rrt = rrt_.resume(late);
+      r.rrt.work_used += first_work;
+      budget.charge(late.workUsed());
+      time_stop = late.timeLeftUs() == 0;
+    }
   } else {
     rrt_.setMaxWork(std::min(rrt_work, configured));
     r.rrt = rrt_.plan(start_m, goal_m, budget);

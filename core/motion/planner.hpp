@@ -4,8 +4,11 @@
 //
 // Budget split: the RRT* gets the caller's budget less a reserve for shortening — with a clock,
 // its deadline is moved forward by shortcut_time_fraction of the time left; in work units, the
-// reserve is min(shortcut.max_work, work left / 4). Shortening then gets what is left. Nothing
-// here reads a clock: the clock (optional) is the one the Budget was made with.
+// reserve is min(shortcut.max_work, work left / 4). Shortening then gets what is left. With a
+// clock, a search that ran out of its share without finding a path keeps going (same tree, same
+// sample sequence) for late_search_fraction of the time the shortening would have had: there is
+// nothing to shorten yet. Nothing here reads a clock: the clock (optional) is the one the Budget
+// was made with.
 #include <cstdint>
 #include <span>
 
@@ -42,6 +45,7 @@ struct PlannerConfig {
   RrtConfig rrt;
   ShortcutConfig shortcut;
   double shortcut_time_fraction = 0.15;
+  double late_search_fraction = 0.8;  // of the shortening's time, for a search without a path (0 = off)
   std::uint64_t leg_work_cap = 0;  // planLeg(): at most this many work units per leg (0 = none)
 };
 

@@ -14,10 +14,14 @@ PathShortener::PathShortener(const ShortcutConfig& config, const CollisionChecke
       checker_(checker),
       rng_(config.seed),
       scratch_(std::max(config.max_points, 2)),
-      cumulative_(static_cast<std::size_t>(std::max(config.max_points, 2))) {}
+      cumulative_(static_cast<std::size_t>(std::max(config.max_points, 2))),
+      dirty_(static_cast<std::size_t>(std::max(config.max_points, 2))) {}
 
 bool PathShortener::stop() const {
-  return stopped_ || (config_.max_work != 0 && checks_ >= config_.max_work) || budget_->exhausted();
+  // Latched: once the budget or the cap is spent it stays spent, so neither is polled (nor the
+  // budget's clock read) again in this call.
+  if (!stopped_ && ((config_.max_work != 0 && checks_ >= config_.max_work) || budget_->exhausted())) stopped_ = true;
+  return stopped_;
 }
 
 bool PathShortener::check(const Vec3& a, const Vec3& b) {
@@ -155,6 +159,108 @@ void PathShortener::pullUntilStill(Waypoints& path) {
   }
 }
 
+bool PathShortener::subdivide(Waypoints& path, double spacing_m) {
+  // Points on the edges: every edge stays free and the length stays the same. When the capacity
+  // would overflow, the spacing grows until it fits.
+  const std::int32_t n = path.size();
+  const std::int32_t cap = std::min(scratch_.capacity(), path.capacity());
+  if (n < 2 || !(spacing_m > 0.0)) return false;
+  const auto countAt = [&](double s) {
+    std::int64_t total = 1;
+    for (std::int32_t i = 0; i + 1 < n; ++i) total += std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(distance(path[i], path[i + 1]) / s)));
+    return total;
+  };
+  constexpr int kGrowSteps = 64;
+  for (int g = 0; g < kGrowSteps && countAt(spacing_m) > cap; ++g) spacing_m *= 1.25;
+  if (countAt(spacing_m) > cap) return false;
+  scratch_.clear();
+  scratch_.push(path[0]);
+  for (std::int32_t i = 0; i + 1 < n; ++i) {
+    const std::int32_t pieces = std::max<std::int32_t>(1, static_cast<std::int32_t>(std::ceil(distance(path[i], path[i + 1]) / spacing_m)));
+    for (std::int32_t k = 1; k < pieces; ++k) scratch_.push(lerp(path[i], path[i + 1], static_cast<double>(k) / pieces));
+    scratch_.push(path[i + 1]);
+  }
+  path.assign(scratch_.points());
+  return true;
+}
+
+double PathShortener::tightenPass(Waypoints& path) {
+  // Like pullVertices, but only for vertices whose neighbourhood changed since they were last
+  // tried: near convergence most vertices rest against an obstacle and cost nothing.
+  constexpr int kBisections = 6;
+  double gain = 0.0;
+  for (std::int32_t i = 1; i + 1 < path.size(); ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    if (dirty_[u] == 0) continue;
+    if (stop()) return gain;
+    dirty_[u] = 0;
+    const Vec3 a = path[i - 1], v = path[i], b = path[i + 1];
+    const Vec3 ab = b - a;
+    const double l2 = squaredNorm(ab);
+    const double t = l2 > 0.0 ? std::clamp(dot(v - a, ab) / l2, 0.0, 1.0) : 0.0;
+    const Vec3 m = a + ab * t;
+    if (distance(v, m) < kGainM) continue;
+    const double old_len = distance(a, v) + distance(v, b);
+    Vec3 best = v;
+    if (check(a, m) && check(m, b)) {
+      best = m;
+    } else {
+      double lo = 0.0, hi = 1.0;
+      for (int it = 0; it < kBisections && !stop(); ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const Vec3 c = lerp(v, m, mid);
+        if (check(a, c) && check(c, b)) {
+          lo = mid;
+        } else {
+          hi = mid;
+        }
+      }
+      if (lo > 0.0) best = lerp(v, m, lo);
+    }
+    const double new_len = distance(a, best) + distance(best, b);
+    if (new_len < old_len - kGainM) {
+      path[i] = best;
+      gain += old_len - new_len;
+      dirty_[u - 1] = 1;
+      dirty_[u + 1] = 1;
+    }
+  }
+  return gain;
+}
+
+void PathShortener::dropRedundant(Waypoints& path) {
+  // One check per interior vertex: drop it when the last kept vertex sees the next one (shorter
+  // or equal by the triangle inequality).
+  const std::int32_t n = path.size();
+  if (n < 3) return;
+  scratch_.clear();
+  scratch_.push(path[0]);
+  for (std::int32_t i = 1; i + 1 < n; ++i) {
+    const Vec3& last = scratch_[scratch_.size() - 1];
+    if (!stop() && check(last, path[i + 1])) continue;
+    scratch_.push(path[i]);
+  }
+  scratch_.push(path[n - 1]);
+  path.assign(scratch_.points());
+}
+
+void PathShortener::tighten(Waypoints& path, ShortcutResult& r) {
+  double spacing_m = 2.0 * checker_.resolutionM();
+  for (std::int32_t level = 0; level < config_.tighten_levels && !stop(); ++level, spacing_m *= 0.5) {
+    if (!subdivide(path, spacing_m)) break;
+    for (std::int32_t i = 0; i < path.size(); ++i) dirty_[static_cast<std::size_t>(i)] = 1;
+    // Each pass gains at least the tolerance or ends the level; the cap is only a backstop.
+    constexpr std::int32_t kMaxPassesPerLevel = 1000;
+    for (std::int32_t pass = 0; pass < kMaxPassesPerLevel && !stop(); ++pass) {
+      const double gain = tightenPass(path);
+      ++r.tighten_passes;
+      if (gain < config_.tighten_tolerance_m) break;
+    }
+    if (!stop()) dropRedundant(path);
+    for (std::int32_t a = 0; a < config_.random_attempts && !stop(); ++a) randomShortcut(path);
+  }
+}
+
 ShortcutResult PathShortener::shorten(Waypoints& path, exec::Budget& budget) {
   budget_ = &budget;
   checks_ = 0;
@@ -174,6 +280,8 @@ ShortcutResult PathShortener::shorten(Waypoints& path, exec::Budget& budget) {
     if (!stop()) reduceVertices(path);
     if (path.lengthM() >= before - kGainM) break;
   }
+  r.before_tighten_m = path.lengthM();
+  if (config_.tighten && !stop()) tighten(path, r);
   r.after_m = path.lengthM();
   r.points_after = path.size();
   r.checks = checks_;

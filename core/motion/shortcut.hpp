@@ -7,8 +7,16 @@
 //  3. vertex pulling: each interior vertex moves towards the chord of its neighbours as far as
 //     both new edges stay free (full step, else bisection) — the path tightens around corners;
 //  4. corner refinement: two extra vertices beside every corner, pulled in turn (rounder corners);
-//  with 1 between the steps. Every edge of the result has been checked by the collision checker, the ends
-//  never move and the length never grows.
+//  with 1 between the steps;
+//  5. tightening until convergence (ShortcutConfig::tighten), tighten_levels times: subdivide
+//     the path at a spacing that halves level by level (2 r, r, r / 2, ... for the voxel size r;
+//     widened when the point capacity would overflow), pull every interior vertex towards the
+//     chord of its neighbours (largest free step by bisection; only vertices whose neighbours
+//     moved are tried again) until a pass gains less than tighten_tolerance_m, drop the vertices
+//     whose neighbours see each other, then random shortcuts. The polyline converges to the
+//     locally shortest (taut) path around the inflated obstacles, in its homotopy class.
+//  Every edge of the result has been checked by the collision checker, the ends never move and the
+//  length never grows (each step only accepts a change that is free and not longer).
 //
 // Budget: one work unit per segment check, charged to the caller's Budget (polled every check)
 // and capped by ShortcutConfig::max_work. Deterministic for a seed. No allocation after the
@@ -26,9 +34,12 @@ struct ShortcutConfig {
   std::int32_t max_points = 512;
   std::int32_t random_attempts = 200;
   std::int32_t pull_passes = 8;
-  std::int32_t rounds = 3;        // repetitions of 2 + 3 while they still gain
-  std::uint64_t max_work = 4000;  // segment checks per call; 0 = only the caller's budget
+  std::int32_t rounds = 3;             // repetitions of 2 + 3 while they still gain
+  std::uint64_t max_work = 20000;      // segment checks per call; 0 = only the caller's budget
   std::uint64_t seed = 7;
+  bool tighten = true;                 // step 5
+  std::int32_t tighten_levels = 4;     // subdivision spacings 2 r, r, r / 2, r / 4
+  double tighten_tolerance_m = 1e-4;   // a pass that gains less than this ends a level
 };
 
 struct ShortcutResult {
@@ -38,6 +49,8 @@ struct ShortcutResult {
   std::int32_t points_after = 0;
   std::uint64_t checks = 0;
   bool stopped_by_budget = false;
+  double before_tighten_m = 0.0;  // length after steps 1-4 (equal to after_m without step 5)
+  std::int32_t tighten_passes = 0;  // passes of step 5 over all levels
 };
 
 class PathShortener {
@@ -54,15 +67,20 @@ class PathShortener {
   bool pullVertices(Waypoints& path);
   void pullUntilStill(Waypoints& path);
   void refineCorners(Waypoints& path);
+  bool subdivide(Waypoints& path, double spacing_m);
+  double tightenPass(Waypoints& path);
+  void dropRedundant(Waypoints& path);
+  void tighten(Waypoints& path, ShortcutResult& r);
 
   ShortcutConfig config_;
   const CollisionChecker& checker_;
   gtsp::Rng rng_;
   Waypoints scratch_;
   std::vector<double> cumulative_;
+  std::vector<std::uint8_t> dirty_;
   exec::Budget* budget_ = nullptr;
   std::uint64_t checks_ = 0;
-  bool stopped_ = false;
+  mutable bool stopped_ = false;  // latched by stop()
 };
 
 }  // namespace gatsbi::motion

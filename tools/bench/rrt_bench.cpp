@@ -18,8 +18,10 @@
 // MotionValidator wrapping it), the same steering range (--range-m, default 4 m) and goal bias
 // (0.05). Each side gets the whole budget for planning plus simplification: 85 % for the search,
 // the rest for shortening (ours: PathShortener; OMPL: PathSimplifier::simplify with the remaining
-// time, as MoveIt's simplifySolution does). Construction of the planner objects is not timed
-// (ours preallocates its pool once; OMPL's RRTstar is made and setup() per problem). The cost is
+// time, as MoveIt's simplifySolution does). Ours, when its search has no path at 85 %, keeps
+// searching for most of the rest (PlannerConfig::late_search_fraction), still inside the budget.
+// Construction of the planner objects is not timed (ours preallocates its pool once; OMPL's
+// RRTstar is made and setup() per problem). The cost is
 // the length of the path each side would hand to the executor; every returned path is re-checked
 // with FCL (capsule per edge) and a path that fails counts as unsolved.
 //

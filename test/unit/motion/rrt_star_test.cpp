@@ -154,6 +154,49 @@ TEST_F(RrtScene, DeadlineIsRespected) {
   EXPECT_LE(clock.now_, deadline + 2);
 }
 
+// With a deadline, a search that has used its share without finding a path keeps going in the
+// time the shortening would have had (there is nothing to shorten), and still ends on time.
+TEST_F(RrtScene, SearchWithoutAPathUsesTheShorteningShare) {
+  gtsp::Rng rng(17);
+  RrtConfig c = plannerConfig().rrt;
+  RrtStar probe(c, checker_);
+  Vec3 s, g;
+  std::uint64_t first = 0;
+  for (int tries = 0; tries < 200 && (first < 300 || first > 5000); ++tries) {
+    s = freePoint(rng);
+    g = freePoint(rng);
+    exec::Budget work = exec::Budget::work(200000);
+    const PlanResult r = probe.plan(s, g, work);
+    first = r.direct ? 0 : r.first_solution_iteration;
+  }
+  ASSERT_GE(first, 300u);
+  ASSERT_LE(first, 5000u);
+  // The clock moves 1 us per read, about one read per iteration: the search's own share (85 %)
+  // ends before the first solution, its share plus 80 % of the shortening's goes past it.
+  const auto duration = static_cast<exec::TimeUs>(static_cast<double>(first) / 0.91);
+  PlannerConfig on = plannerConfig();
+  PlannerConfig off = on;
+  off.late_search_fraction = 0.0;
+  TickingClock clock;
+  PointToPointPlanner without(off, checker_, &clock);
+  exec::Budget b1 = exec::Budget::time(clock, duration);
+  const PlannerResult r1 = without.plan(s, g, b1);
+  EXPECT_EQ(r1.status, PlanStatus::kNoPathWithinBudget);
+  EXPECT_TRUE(r1.caller_limited);
+  PointToPointPlanner with(on, checker_, &clock);
+  exec::Budget b2 = exec::Budget::time(clock, duration);
+  const exec::TimeUs deadline = b2.deadlineUs();
+  const std::uint64_t allocs = exec::allocationCount();
+  const PlannerResult r2 = with.plan(s, g, b2);
+  EXPECT_EQ(exec::allocationCount(), allocs);
+  ASSERT_EQ(r2.status, PlanStatus::kSolved);
+  EXPECT_GT(r2.rrt.iterations, r1.rrt.iterations);
+  EXPECT_EQ(r2.rrt.first_solution_iteration, first);  // the same sample sequence, continued
+  EXPECT_GT(r2.rrt.work_used, r1.rrt.work_used);
+  EXPECT_LE(clock.now_, deadline + 2);
+  expectClear(with.path());
+}
+
 TEST_F(RrtScene, FailuresReturnReasonsWithoutSearching) {
   RrtStar rrt(plannerConfig().rrt, checker_);
   const auto run = [&](const Vec3& s, const Vec3& g) {

@@ -5,6 +5,7 @@
 
 #include "core/exec/alloc_hooks.hpp"
 #include "core/exec/budget.hpp"
+#include "core/gtsp/rng.hpp"
 #include "core/motion/collision_checker.hpp"
 #include "core/motion/rrt_star.hpp"
 #include "core/motion/shortcut.hpp"
@@ -74,6 +75,140 @@ TEST(Shortcut, ShortensAndStaysFree) {
   limited.shorten(again, lb);
   EXPECT_LE(lb.workUsed(), 6u);
   for (std::int32_t i = 0; i + 1 < again.size(); ++i) EXPECT_TRUE(checker.segmentFree(again[i], again[i + 1]));
+}
+
+// Clutter scenes: the tightening (step 5) starts from exactly the path steps 1-4 give, never
+// lengthens it, keeps the ends and keeps clear of occupied and unknown space by an independent
+// dense check against the grid.
+TEST(Shortcut, TighteningNeverLengthensAndStaysClear) {
+  CheckerConfig cc;
+  cc.vehicle = {0.4, 0.3};
+  const double radius_m = cc.vehicle.collisionRadiusM();
+  double total_gain_m = 0.0;
+  int compared = 0;
+  for (std::uint64_t scene_seed : {21u, 22u, 23u}) {
+    const VoxelGrid g = test::clutterScene(scene_seed);
+    CollisionChecker checker(cc);
+    ASSERT_EQ(checker.prepare(g, test::clutterBounds()), CheckerStatus::kOk);
+    RrtConfig rc;
+    rc.range_m = 3.0;
+    rc.max_nodes = 20000;
+    rc.seed = scene_seed;
+    RrtStar rrt(rc, checker);
+    ShortcutConfig off;
+    off.tighten = false;
+    off.max_work = 0;
+    ShortcutConfig on = off;
+    on.tighten = true;
+    PathShortener plain(off, checker), tight(on, checker), again(on, checker);
+    gtsp::Rng rng(scene_seed * 31);
+    const Aabb& b = checker.bounds();
+    const auto freePoint = [&] {
+      for (;;) {
+        const Vec3 p{b.min_m.x + rng.unit() * (b.max_m.x - b.min_m.x), b.min_m.y + rng.unit() * (b.max_m.y - b.min_m.y),
+                     b.min_m.z + rng.unit() * (b.max_m.z - b.min_m.z)};
+        if (checker.pointFree(p)) return p;
+      }
+    };
+    for (int trial = 0; trial < 6; ++trial) {
+      const Vec3 s = freePoint(), goal = freePoint();
+      exec::Budget rb = exec::Budget::work(20000);
+      if (rrt.plan(s, goal, rb).status != PlanStatus::kSolved) continue;
+      Waypoints a(512), t(512), t2(512);
+      a.assign(rrt.path());
+      t.assign(rrt.path());
+      t2.assign(rrt.path());
+      exec::Budget ba = exec::Budget::work(1'000'000), bt = exec::Budget::work(1'000'000), bt2 = exec::Budget::work(1'000'000);
+      const ShortcutResult ra = plain.shorten(a, ba);
+      const std::uint64_t allocs = exec::allocationCount();
+      const ShortcutResult rt = tight.shorten(t, bt);
+      EXPECT_EQ(exec::allocationCount(), allocs);
+      again.shorten(t2, bt2);
+      ASSERT_FALSE(ra.stopped_by_budget);
+      ASSERT_FALSE(rt.stopped_by_budget);
+      ++compared;
+      EXPECT_EQ(ra.before_tighten_m, ra.after_m);
+      EXPECT_EQ(rt.before_tighten_m, ra.after_m);  // steps 1-4 are the same
+      EXPECT_LE(rt.after_m, rt.before_tighten_m);
+      EXPECT_LE(rt.after_m, rt.before_m);
+      EXPECT_NEAR(rt.after_m, t.lengthM(), 1e-9);
+      EXPECT_GE(rt.after_m, distance(s, goal) - 1e-9);
+      total_gain_m += rt.before_tighten_m - rt.after_m;
+      ASSERT_TRUE(t[0] == s);
+      ASSERT_TRUE(t[t.size() - 1] == goal);
+      // Same input, same seed: the same points.
+      ASSERT_EQ(t2.size(), t.size());
+      for (std::int32_t i = 0; i < t.size(); ++i) EXPECT_TRUE(t2[i] == t[i]) << i;
+      for (std::int32_t i = 0; i + 1 < t.size(); ++i) {
+        const double len = distance(t[i], t[i + 1]);
+        const int n = std::max(1, static_cast<int>(std::ceil(len / 0.02)));
+        for (int k = 0; k <= n; ++k) {
+          const Vec3 p = lerp(t[i], t[i + 1], static_cast<double>(k) / n);
+          ASSERT_EQ(g.at(voxelKeyOf(p, g.resolutionM())), Occupancy::kFree);
+          ASSERT_GE(test::groundTruthClearanceM(g, p, 2.0), radius_m) << "edge " << i << " sample " << k;
+          ASSERT_TRUE(b.contains(p));
+        }
+      }
+    }
+  }
+  EXPECT_GE(compared, 10);
+  EXPECT_GT(total_gain_m, 1e-3);  // the tightening does shorten some of them
+}
+
+// The tightening stops on the work budget (one unit per check, polled before every check or
+// pair of checks) and still leaves a free path that is not longer than the input.
+TEST(Shortcut, TighteningRespectsAWorkBudget) {
+  const VoxelGrid g = test::clutterScene(22);
+  CheckerConfig cc;
+  cc.vehicle = {0.4, 0.3};
+  CollisionChecker checker(cc);
+  ASSERT_EQ(checker.prepare(g, test::clutterBounds()), CheckerStatus::kOk);
+  RrtConfig rc;
+  rc.range_m = 3.0;
+  rc.seed = 3;
+  RrtStar rrt(rc, checker);
+  // A long pair with a blocked straight line, so there is something to shorten.
+  gtsp::Rng rng(5);
+  const Aabb& bb = checker.bounds();
+  const auto freePoint = [&] {
+    for (;;) {
+      const Vec3 p{bb.min_m.x + rng.unit() * (bb.max_m.x - bb.min_m.x), bb.min_m.y + rng.unit() * (bb.max_m.y - bb.min_m.y),
+                   bb.min_m.z + rng.unit() * (bb.max_m.z - bb.min_m.z)};
+      if (checker.pointFree(p)) return p;
+    }
+  };
+  Vec3 s = freePoint(), goal = freePoint();
+  for (int tries = 0; tries < 1000 && (distance(s, goal) < 14.0 || checker.segmentFree(s, goal)); ++tries) {
+    s = freePoint();
+    goal = freePoint();
+  }
+  ASSERT_FALSE(checker.segmentFree(s, goal));
+  exec::Budget rb = exec::Budget::work(20000);
+  ASSERT_EQ(rrt.plan(s, goal, rb).status, PlanStatus::kSolved);
+  ShortcutConfig sc;
+  sc.max_work = 0;
+  sc.rounds = 1;  // little before step 5, so that most budgets stop inside the tightening
+  sc.random_attempts = 20;
+  PathShortener shortener(sc, checker);
+  Waypoints full(512);
+  full.assign(rrt.path());
+  exec::Budget unlimited = exec::Budget::work(1'000'000);
+  const ShortcutResult converged = shortener.shorten(full, unlimited);
+  ASSERT_GT(converged.checks, 50u);
+  for (std::uint64_t units : {1u, 7u, 50u, 333u, 2000u, 6000u}) {
+    if (units >= converged.checks) continue;
+    Waypoints w(512);
+    w.assign(rrt.path());
+    exec::Budget b = exec::Budget::work(units);
+    const ShortcutResult r = shortener.shorten(w, b);
+    EXPECT_LE(b.workUsed(), units + 1) << units;
+    EXPECT_TRUE(r.stopped_by_budget) << units;
+    EXPECT_LE(r.after_m, r.before_m + 1e-12);
+    EXPECT_GE(r.after_m, converged.after_m - 1e-9);  // a converged run with the same seed is no worse
+    ASSERT_TRUE(w[0] == s);
+    ASSERT_TRUE(w[w.size() - 1] == goal);
+    for (std::int32_t i = 0; i + 1 < w.size(); ++i) EXPECT_TRUE(checker.segmentFree(w[i], w[i + 1])) << units;
+  }
 }
 
 TEST(Trajectory, StraightLineIsTrapezoidal) {
