@@ -7,13 +7,22 @@
 
 namespace gatsbi::firmware {
 
-vlp16::RigidTransform lidarMountInBody() {
+vlp16::RigidTransform lidarMountInBody(const config::Params::Lidar& lidar) {
+  constexpr double kDegToRad = M_PI / 180.0;
+  // Upright: columns are the sensor axes in the body (FLU): x right = −y, y forward = +x, z up.
+  Eigen::Matrix3d upright;
+  upright << 0, 1, 0,  //
+      -1, 0, 0,        //
+      0, 0, 1;
+  const Eigen::Matrix3d r = (Eigen::AngleAxisd(lidar.mount_pitch_deg * kDegToRad, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(lidar.mount_roll_deg * kDegToRad, Eigen::Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(lidar.mount_yaw_deg * kDegToRad, Eigen::Vector3d::UnitZ()))
+                                .toRotationMatrix() *
+                            upright;
   vlp16::RigidTransform m;
-  // Columns are the sensor axes in the body (FLU): x right = −y, y forward = +x, z up = +z.
-  m.rotation = {0, 1, 0,  //
-                -1, 0, 0,  //
-                0, 0, 1};
-  m.translation_m = {0, 0, 0.15};
+  for (int row = 0; row < 3; ++row)
+    for (int col = 0; col < 3; ++col) m.rotation[static_cast<std::size_t>(row * 3 + col)] = r(row, col);
+  m.translation_m = {lidar.mount_x_m, lidar.mount_y_m, lidar.mount_z_m};
   return m;
 }
 

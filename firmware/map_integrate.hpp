@@ -41,6 +41,7 @@
 
 #include "core/exec/clock.hpp"
 #include "core/exec/scheduler.hpp"
+#include "core/config/params.hpp"
 #include "core/log/writer.hpp"
 #include "core/map/semantic_map.hpp"
 #include "drivers/mavlink/link.hpp"
@@ -50,10 +51,11 @@
 
 namespace gatsbi::firmware {
 
-// Where the VLP-16 sits on the vehicle: upright (rotor axis = body up), 0.15 m above the body
-// origin, azimuth 0 (sensor +y) looking forward. Sensor frame: x right, y forward, z up; body FLU.
-// The SITL runner places the emulated sensor with the same transform.
-vlp16::RigidTransform lidarMountInBody();
+// Where the VLP-16 sits on the vehicle (lidar.mount_*). Sensor frame: x right, y azimuth 0, z the
+// spin axis; body FLU. With every angle 0 the sensor is upright with azimuth 0 forward; yaw turns
+// it about the body's up axis first, then the spin axis tilts toward the right (roll) and toward
+// the front (pitch). The SITL runner places the emulated sensor with the same transform.
+vlp16::RigidTransform lidarMountInBody(const config::Params::Lidar& lidar);
 
 // Per-point source classes, from a side channel (SITL only). Fills out[i] for points[i].
 class PointLabels {

@@ -133,7 +133,7 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
       setpoint_task_(io.clock, link_),
       mission_(missionConfigFrom(params), link_, &writer_, io.echo_events),
       mission_task_(io.clock, mission_),
-      poses_(lidarMountInBody()),
+      poses_(lidarMountInBody(params.lidar)),
       map_sink_(io.clock, scan_sink_, poses_, io.point_labels, vlp16::ReceiverConfig{}.scan.capacity_points),
       lidar_(vlp16::ReceiverConfig{}, io.lidar_data != nullptr ? *io.lidar_data : null_datagram_, io.lidar_position,
              map_sink_, &poses_),

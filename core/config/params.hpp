@@ -76,6 +76,8 @@ struct Params {
     std::string bind_address;    // dotted IPv4
     double max_range_m = 0.0;
     ReturnMode return_mode = ReturnMode::kStrongest;
+    double mount_x_m = 0.0, mount_y_m = 0.0, mount_z_m = 0.0;  // body FLU
+    double mount_roll_deg = 0.0, mount_pitch_deg = 0.0, mount_yaw_deg = 0.0;
     bool operator==(const Lidar&) const = default;
   } lidar;
 

@@ -9,3 +9,5 @@ add_test(NAME firmware_static_aarch64
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_static.sh ${PROJECT_SOURCE_DIR}/build/aarch64/firmware/gatsbi
                  qemu-aarch64-static)
 set_tests_properties(firmware_static_flight firmware_static_aarch64 PROPERTIES PASS_REGULAR_EXPRESSION "PASS")
+
+gatsbi_test(firmware_mount_test SOURCES mount_test.cpp LIBS gatsbi_firmware)

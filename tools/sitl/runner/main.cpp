@@ -99,8 +99,7 @@ std::string jsonString(std::string_view s) {
 }
 
 // The truth pose of the emulated VLP-16: the vehicle's full attitude and the firmware's mount.
-sitl::SensorPose sensorPose(const sitl::AutopilotEmulator& ap) {
-  const vlp16::RigidTransform m = firmware::lidarMountInBody();
+sitl::SensorPose sensorPose(const sitl::AutopilotEmulator& ap, const vlp16::RigidTransform& m) {
   Eigen::Matrix3d r_body_sensor;
   r_body_sensor << m.rotation[0], m.rotation[1], m.rotation[2], m.rotation[3], m.rotation[4], m.rotation[5],
       m.rotation[6], m.rotation[7], m.rotation[8];
@@ -537,7 +536,8 @@ int main(int argc, char** argv) {
   double frames_compute_s = 0;
   exec::TimeUs armed_us = 0;
   sitl::Vec3 last_pos = ap.positionEnu();
-  sitl::SensorPose last_sensor = sensorPose(ap);
+  const vlp16::RigidTransform lidar_mount = firmware::lidarMountInBody(params.lidar);
+  sitl::SensorPose last_sensor = sensorPose(ap, lidar_mount);
   exec::TimeUs last_t = 0;
   bool was_armed = false;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -554,7 +554,7 @@ int main(int argc, char** argv) {
     t = static_cast<exec::TimeUs>(n) * frame_us;
     clock.setUs(t);
     ap.stepTo(t);
-    const sitl::SensorPose now_sensor = sensorPose(ap);
+    const sitl::SensorPose now_sensor = sensorPose(ap, lidar_mount);
     sitl::LinearSensorTrajectory traj(static_cast<double>(last_t), last_sensor, static_cast<double>(t), now_sensor);
     lidar.emitUntil(static_cast<double>(t), traj, [&](const sitl::Vlp16Packet& p) {
       labels.push(p);
