@@ -385,7 +385,8 @@ void WaypointMission::flyLeg(exec::TimeUs now_us) {
   const Vec3 stop{leg_.stop.position_enu_m.x(), leg_.stop.position_enu_m.y(), leg_.stop.position_enu_m.z()};
   const double yaw_error = v.yaw_valid ? std::fabs(wrapAngle(v.yaw_enu_rad - yaw_enu_rad_)) : 0.0;
   const bool there = distance(v.pos_enu_m, stop) <= (leg_.stop.capture ? config_.capture_tolerance_m : config_.tolerance_m);
-  if (there && (!leg_.stop.capture || yaw_error <= config_.capture_yaw_tolerance_rad)) {
+  const bool wants_heading = leg_.stop.capture || leg_.stop.turn;
+  if (there && (!wants_heading || yaw_error <= config_.capture_yaw_tolerance_rad)) {
     if (leg_.stop.capture) {
       hold_until_us_ = now_us + config_.capture_settle_us;
       phase_ = MissionPhase::kSettle;  // quietly (one per picture)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <limits>
 
 namespace gatsbi::inspect {
@@ -252,7 +253,7 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
         const Eigen::Vector3d q = map::centerOf(v, res_m_);
         const CameraPose pose = aimCamera(config_.camera, q, centre);
         const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q, pose.axis_enu);
-        if (!chk.inspected()) continue;
+        if (!chk.inspected() || !withinPositionMargin(chk)) continue;
         ++counters_.cells_geometric;
         const PositionKey key = positionKey(v);
         if (for_coverage) {
@@ -445,7 +446,21 @@ bool ViewpointGenerator::fovOk(const CameraPose& pose, std::int32_t position, st
   const Eigen::Vector3d c = faceCentre(faces_[static_cast<std::size_t>(face)].ref, res_m_);
   const Eigen::Vector3d w = c - q;
   const double angle = std::atan2(pose.axis_enu.cross(w).norm(), pose.axis_enu.dot(w));
-  return angle <= plan_view_.half_fov_rad;
+  return angle + positionMarginRad(w.norm()) <= plan_view_.half_fov_rad;
+}
+
+double ViewpointGenerator::positionMarginRad(double distance_m) const {
+  const double t = config_.margin_position_m;
+  if (!(t > 0)) return 0.0;
+  return distance_m > t ? std::asin(t / distance_m) : std::numbers::pi / 2;
+}
+
+bool ViewpointGenerator::withinPositionMargin(const ViewCheck& chk) const {
+  const double t = config_.margin_position_m;
+  if (!(t > 0)) return true;
+  if (chk.distance_m < plan_view_.min_m + t || chk.distance_m > plan_view_.max_m - t) return false;
+  const double m = positionMarginRad(chk.distance_m);
+  return chk.cone_angle_rad + m <= plan_view_.cone_rad && chk.axis_angle_rad + m <= plan_view_.half_fov_rad;
 }
 
 void ViewpointGenerator::shotsForPosition(std::size_t p) {

@@ -93,6 +93,10 @@ struct CandidateConfig {
   double margin_distance_m = 0.1;
   double margin_cone_rad = degToRad(2.0);
   double margin_fov_rad = degToRad(2.0);
+  // How far off its viewpoint the camera may be when the picture is taken (the executive's capture
+  // tolerance): the band shrinks by it and the cone and FOV by asin(margin / distance) more, so a
+  // picture from anywhere in that ball still passes the exact rule.
+  double margin_position_m = 0.0;
   UnknownSpace unknown = UnknownSpace::kBlocks;  // line of sight through unknown space
   bool coverage = true;           // run the coverage pass and build shots (the covering variant)
   // Only BN voxels inside the box of this half-size around the vehicle (0: the whole map).
@@ -244,6 +248,8 @@ class ViewpointGenerator {
   bool clearanceOk(std::int32_t position);
   bool lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m);
   bool fovOk(const CameraPose& pose, std::int32_t position, std::int32_t face) const;
+  double positionMarginRad(double distance_m) const;        // asin(margin_position_m / distance)
+  bool withinPositionMargin(const ViewCheck& chk) const;    // the check still passes from the whole ball
   void charge(std::uint64_t units) { work_ += units; }
 
   CandidateConfig config_;

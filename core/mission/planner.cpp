@@ -46,6 +46,8 @@ const Directions kDirections;
 constexpr std::int32_t kFrontierPatience = 15;
 // Leg plans one frontier search may make (each bounded by the leg budget).
 constexpr std::int32_t kFrontierPlansPerStep = 4;
+// Quarter turns in place before a frontier search counts as having found nothing.
+constexpr std::int32_t kLookTurns = 4;
 
 double yawTowards(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double fallback) {
   const Eigen::Vector3d d = to - from;
@@ -127,9 +129,11 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
       frontier_tried_(1 << 15) {
   viewpoint_scratch_.resize(static_cast<std::size_t>(capacityFor(settings).max_vertices));
   tour_.reserve(viewpoint_scratch_.size());
-  tour_voxel_index_.reserve(viewpoint_scratch_.size() * 8);
+  tour_faces_.reserve(viewpoint_scratch_.size() * 8);
   capture_queue_.resize(256);
-  served_voxels_.reserve(4096);
+  served_faces_.reserve(4096);
+  capture_planned_.resize(16384);
+  capture_planned_n_.assign(capture_queue_.size(), 0);
   infra_scratch_.reserve(static_cast<std::size_t>(inspect::normalizedConfig(settings.candidates).max_voxels) * 4);
   uninspectable_.reserve(settings.max_uninspectable);
   iterations_.reserve(4096);
@@ -181,6 +185,14 @@ void InspectionPlanner::onCapture(const CaptureReport& c) {
   q.position_enu_m = c.position_enu_m;
   q.axis_enu = c.axis_enu;
   q.image_id = static_cast<std::uint32_t>(c.index);
+  // The voxels this picture was planned for go with it (the next stop may be served before the
+  // capture is booked, e.g. while the map is frozen for the next iteration).
+  const std::size_t n = std::min(served_faces_.size(), capture_planned_.size() - capture_planned_used_);
+  std::copy(served_faces_.begin(), served_faces_.begin() + static_cast<std::ptrdiff_t>(n),
+            capture_planned_.begin() + static_cast<std::ptrdiff_t>(capture_planned_used_));
+  capture_planned_n_[capture_n_ - 1] = static_cast<std::uint32_t>(n);
+  capture_planned_used_ += n;
+  served_faces_.clear();
 }
 
 void InspectionPlanner::onLegAborted(const VehicleView& vehicle) {
@@ -192,12 +204,40 @@ void InspectionPlanner::onLegAborted(const VehicleView& vehicle) {
 void InspectionPlanner::processCaptures(exec::Budget& budget) {
   if (capture_n_ == 0 || mapFrozen()) return;
   const std::size_t done = book_.processCaptures(map_, {capture_queue_.data(), capture_n_}, budget);
-  if (done > 0 && !served_voxels_.empty()) {
-    counters_.planned_voxels += served_voxels_.size();
-    for (const map::VoxelIndex& v : served_voxels_)
-      if (map_.label(v) == map::Label::kInfraInspected) ++counters_.planned_voxels_hit;
-    served_voxels_.clear();
+  const inspect::MapOccupancy occupied(map_, settings_.book.unknown);
+  std::size_t planned_done = 0;
+  for (std::size_t i = 0; i < done; ++i) {
+    const inspect::Capture& shot = capture_queue_[i];
+    const std::size_t n = capture_planned_n_[i];
+    counters_.planned_voxels += n;
+    for (std::size_t k = planned_done; k < planned_done + n; ++k) {
+      const inspect::FaceRef face = capture_planned_[k];
+      if (map_.label(face.voxel) == map::Label::kInfraInspected) {
+        ++counters_.planned_voxels_hit;
+        continue;
+      }
+      // Why not: the rule's first failing condition for the planned face, from where it was taken.
+      const inspect::ViewCheck c = inspect::checkFaceView(settings_.book.view, map_.resolutionM(), face, shot.position_enu_m, shot.axis_enu, occupied);
+      if (map_.label(face.voxel) != map::Label::kInfraUninspected || occupied(map::neighbour(face.voxel, static_cast<int>(face.face)))) {
+        ++counters_.missed_other;  // no longer BN, or the face no longer exposed
+        continue;
+      }
+      switch (c.verdict) {
+        case inspect::ViewVerdict::kTooClose:
+        case inspect::ViewVerdict::kTooFar: ++counters_.missed_distance; break;
+        case inspect::ViewVerdict::kOutsideCone: ++counters_.missed_cone; break;
+        case inspect::ViewVerdict::kOutsideFov: ++counters_.missed_fov; break;
+        case inspect::ViewVerdict::kOccluded: ++counters_.missed_occluded; break;
+        default: ++counters_.missed_other; break;
+      }
+    }
+    planned_done += n;
   }
+  std::copy(capture_planned_.begin() + static_cast<std::ptrdiff_t>(planned_done),
+            capture_planned_.begin() + static_cast<std::ptrdiff_t>(capture_planned_used_), capture_planned_.begin());
+  capture_planned_used_ -= planned_done;
+  std::copy(capture_planned_n_.begin() + static_cast<std::ptrdiff_t>(done), capture_planned_n_.begin() + static_cast<std::ptrdiff_t>(capture_n_),
+            capture_planned_n_.begin());
   // processCaptures numbers captures in order; keep the rest queued.
   std::copy(capture_queue_.begin() + static_cast<std::ptrdiff_t>(done), capture_queue_.begin() + static_cast<std::ptrdiff_t>(capture_n_),
             capture_queue_.begin());
@@ -389,7 +429,7 @@ void InspectionPlanner::loadTour() {
   const std::span<const gtsp::VertexId> tour = solver_->bestTour();
   const std::size_t n = builder_.viewpointsOfTour(tour, viewpoint_scratch_);
   tour_.clear();
-  tour_voxel_index_.clear();
+  tour_faces_.clear();
   const auto pairs = generator_.pairs();
   const auto faces = generator_.faces();
   for (std::size_t i = 0; i < n; ++i) {
@@ -398,14 +438,14 @@ void InspectionPlanner::loadTour() {
     s.position_enu_m = vp.position_enu_m;
     s.pose = vp.pose;
     s.key = vp.position_key;
-    s.voxel_begin = static_cast<std::int32_t>(tour_voxel_index_.size());
+    s.voxel_begin = static_cast<std::int32_t>(tour_faces_.size());
     for (const std::int32_t p : vp.pairs) {
       if (p < 0 || static_cast<std::size_t>(p) >= pairs.size()) continue;
       const std::int32_t f = pairs[static_cast<std::size_t>(p)].face;
       if (f < 0 || static_cast<std::size_t>(f) >= faces.size()) continue;
-      if (tour_voxel_index_.size() < tour_voxel_index_.capacity()) tour_voxel_index_.push_back(faces[static_cast<std::size_t>(f)].ref.voxel);
+      if (tour_faces_.size() < tour_faces_.capacity()) tour_faces_.push_back(faces[static_cast<std::size_t>(f)].ref);
     }
-    s.voxel_count = static_cast<std::int32_t>(tour_voxel_index_.size()) - s.voxel_begin;
+    s.voxel_count = static_cast<std::int32_t>(tour_faces_.size()) - s.voxel_begin;
     if (tour_.size() < tour_.capacity()) tour_.push_back(s);
   }
   tour_next_ = 0;
@@ -417,7 +457,7 @@ void InspectionPlanner::loadTour() {
 
 bool InspectionPlanner::stopStillUseful(const TourStop& s) const {
   for (std::int32_t i = 0; i < s.voxel_count; ++i) {
-    if (map_.label(tour_voxel_index_[static_cast<std::size_t>(s.voxel_begin + i)]) == map::Label::kInfraUninspected) return true;
+    if (map_.label(tour_faces_[static_cast<std::size_t>(s.voxel_begin + i)].voxel) == map::Label::kInfraUninspected) return true;
   }
   return false;
 }
@@ -474,10 +514,10 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
   if (tour_next_ >= tour_.size()) return;
   const TourStop& s = tour_[tour_next_++];
   if (planLegTo(s.position_enu_m, budget)) {
-    served_voxels_.clear();
+    served_faces_.clear();
     for (std::int32_t i = 0; i < s.voxel_count; ++i) {
-      const map::VoxelIndex v = tour_voxel_index_[static_cast<std::size_t>(s.voxel_begin + i)];
-      if (map_.label(v) == map::Label::kInfraUninspected && served_voxels_.size() < served_voxels_.capacity()) served_voxels_.push_back(v);
+      const inspect::FaceRef& f = tour_faces_[static_cast<std::size_t>(s.voxel_begin + i)];
+      if (map_.label(f.voxel) == map::Label::kInfraUninspected && served_faces_.size() < served_faces_.capacity()) served_faces_.push_back(f);
     }
     pending_leg_.stop.position_enu_m = s.position_enu_m;
     pending_leg_.stop.yaw_enu_rad = s.pose.yaw_enu_rad;
@@ -554,6 +594,35 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
       }
     }
   }
+  if (tn == 0) {
+    // No unknown space beside the structure or round the vehicle (what is seen is closed off, or a
+    // tilted sensor saw only a little): classic frontiers, the first unknown cell along rays from the vehicle through known free space
+    // (stopped by occupied cells), nearest first. A tilted or sparse LiDAR leaves much of the
+    // space round the vehicle unknown; this keeps the vehicle turning and moving until it is seen.
+    constexpr int kAzimuths = 32;
+    constexpr double kElevationsDeg[] = {-60.0, -35.0, -15.0, 0.0, 15.0, 35.0, 60.0};
+    const double step = 0.5 * r;
+    for (const double el_deg : kElevationsDeg) {
+      const double el = el_deg * (3.14159265358979323846 / 180.0);
+      for (int a = 0; a < kAzimuths; ++a) {
+        const double th = a * (2.0 * 3.14159265358979323846 / kAzimuths);
+        const Eigen::Vector3d dir(std::cos(el) * std::cos(th), std::cos(el) * std::sin(th), std::sin(el));
+        for (double d = step; d <= settings_.frontier_ray_max_m; d += step) {
+          const Eigen::Vector3d p = vehicle_.position_enu_m + dir * d;
+          ++work;
+          if (!inBounds(p)) break;
+          const auto c = map::indexAt(p, r);
+          if (!c) break;
+          const map::Label l = map_.label(*c);
+          // Close to the vehicle the sensor may see nothing (below, above a tilted mount): look past it.
+          if (l == map::Label::kFree || (l == map::Label::kUnknown && d < settings_.frontier_min_m)) continue;
+          if (l == map::Label::kUnknown && d >= settings_.frontier_min_m && !frontier_tried_.contains(inspect::positionKey(*c)))
+            offer({*c, *c, -1, (p - vehicle_.position_enu_m).squaredNorm()});
+          break;
+        }
+      }
+    }
+  }
   budget.charge(work);
   std::sort(targets, targets + tn, [](const Target& a, const Target& b) {
     if (a.d2 != b.d2) return a.d2 < b.d2;
@@ -606,10 +675,32 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
     stage_ = Stage::kIdle;  // after this leg: a new iteration sees what it revealed
     return;
   }
-  // Nothing reachable now. The map grows while the vehicle hovers: look again a little later, and
-  // give up (the mission is over) only after kFrontierPatience searches in a row found nothing.
+  // Nothing reachable now. The map grows while the vehicle hovers: look again a little later.
   if (tn > 0 && ++frontier_failures_in_row_ < kFrontierPatience) {
     retry_at_s_ = vehicle_.t_s + 1.0;
+    stage_ = Stage::kIdle;
+    return;
+  }
+  // Before giving up (the mission is over), look round where it is: a quarter turn at a time, so
+  // that a sensor that does not see all round (a tilted mount) sweeps the space about the vehicle.
+  if ((vehicle_.position_enu_m - look_origin_).norm() > 2.0 * r) {
+    look_origin_ = vehicle_.position_enu_m;
+    look_turns_ = 0;
+  }
+  if (look_turns_ < kLookTurns) {
+    ++look_turns_;
+    ++counters_.look_turns;
+    pending_leg_.point_count = 0;
+    pending_leg_.push(vehicle_.position_enu_m);
+    pending_leg_.push(vehicle_.position_enu_m);
+    Stop& stop = pending_leg_.stop;
+    stop = Stop{};
+    stop.position_enu_m = vehicle_.position_enu_m;
+    stop.yaw_enu_rad = std::remainder(vehicle_.yaw_enu_rad + 0.5 * 3.14159265358979323846, 2.0 * 3.14159265358979323846);
+    stop.capture = false;
+    stop.turn = true;
+    leg_ready_ = true;
+    frontier_failures_in_row_ = kFrontierPatience - 2;  // after the turn: two more searches
     stage_ = Stage::kIdle;
     return;
   }

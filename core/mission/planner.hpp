@@ -74,6 +74,7 @@ struct PlannerSettings {
   double max_duration_s = 3600.0;
   double frontier_min_m = 3.0;       // distance band of a frontier viewpoint to its target
   double frontier_max_m = 8.0;
+  double frontier_ray_max_m = 30.0;  // reach of the rays that look for unknown space round the vehicle
   std::int32_t max_frontier_targets = 256;  // examined per search, nearest first
   std::size_t flown_capacity = 1 << 16;
   std::size_t max_uninspectable = 1 << 14;
@@ -114,6 +115,7 @@ struct PlannerCounters {
   std::uint64_t iterations = 0;
   std::uint64_t legs = 0;
   std::uint64_t frontier_legs = 0;
+  std::uint64_t look_turns = 0;      // quarter turns in place when no frontier was reachable
   std::uint64_t leg_plan_failures = 0;
   std::uint64_t viewpoints_skipped = 0;   // already inspected when their turn came
   std::uint64_t blacklisted = 0;
@@ -125,6 +127,9 @@ struct PlannerCounters {
   std::uint64_t build_failures = 0;
   std::uint64_t escapes = 0;
   std::uint64_t planned_voxels = 0;       // BN voxels the stops flown to were planned to inspect
+  // Planned voxels the picture missed, by the rule's first failing condition for the voxel's best
+  // face (against the map, with the pose the picture was actually taken from).
+  std::uint64_t missed_distance = 0, missed_cone = 0, missed_fov = 0, missed_occluded = 0, missed_other = 0;
   std::uint64_t planned_voxels_hit = 0;   // of which inspected by the picture taken there              // legs that began by leaving a blocked start
   motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed
   motion::LazyOutcome last_lazy = motion::LazyOutcome::kAccepted;
@@ -184,7 +189,7 @@ class InspectionPlanner final : public LegSource {
   struct TourStop {
     Eigen::Vector3d position_enu_m;
     inspect::CameraPose pose;
-    std::int32_t voxel_begin = 0;   // planned voxels in tour_voxels_
+    std::int32_t voxel_begin = 0;   // planned faces in tour_faces_
     std::int32_t voxel_count = 0;
     inspect::PositionKey key = 0;
   };
@@ -241,7 +246,7 @@ class InspectionPlanner final : public LegSource {
   double total_compute_s_ = 0.0;
 
   std::vector<TourStop> tour_;
-  std::vector<map::VoxelIndex> tour_voxel_index_;  // the voxels each stop is planned to inspect
+  std::vector<inspect::FaceRef> tour_faces_;  // the faces each stop is planned to inspect
   std::size_t tour_next_ = 0;
   std::vector<inspect::Viewpoint> viewpoint_scratch_;
   std::vector<inspect::Capture> capture_queue_;
@@ -252,8 +257,14 @@ class InspectionPlanner final : public LegSource {
   std::string finish_reason_;
   PlannerCounters counters_;
   std::int32_t frontier_failures_in_row_ = 0;
+  std::int32_t look_turns_ = 0;                  // quarter turns made round look_origin_
+  Eigen::Vector3d look_origin_ = Eigen::Vector3d::Constant(1e9);
   double retry_at_s_ = 0.0;
-  std::vector<map::VoxelIndex> served_voxels_;  // planned voxels of the stop being flown to
+  std::vector<inspect::FaceRef> served_faces_;  // planned faces (of BN voxels) of the stop being flown to
+  // Each queued capture's planned faces (served_faces_ when it was taken), in queue order.
+  std::vector<inspect::FaceRef> capture_planned_;
+  std::vector<std::uint32_t> capture_planned_n_;  // per capture_queue_ slot
+  std::size_t capture_planned_used_ = 0;
 };
 
 }  // namespace gatsbi::mission

@@ -17,6 +17,7 @@ struct Stop {
   double yaw_enu_rad = 0.0;       // vehicle heading at the stop (the camera looks along body x)
   double gimbal_pitch_rad = 0.0;  // camera pitch, positive above the horizon
   bool capture = true;            // take a picture on arrival
+  bool turn = false;              // the leg is done only once the heading is reached (a look round)
 };
 
 // Fixed capacity polyline of a leg; the executive never allocates in flight.

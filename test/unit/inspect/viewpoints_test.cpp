@@ -167,6 +167,45 @@ TEST_P(Candidates, ShotsInspectEveryFaceTheyClaim) {
   for (const VoxelCandidates& v : g.voxels()) EXPECT_EQ(v.candidates > 0, v.shot_count > 0);
 }
 
+TEST_P(Candidates, APositionMarginKeepsEveryShotValidFromAnywhereInItsBall) {
+  // The executive captures within mission.capture_tolerance_m of the viewpoint: with that margin,
+  // every face a shot claims passes the geometric rule from any point of the ball (sampled on its
+  // surface and at its centre), with the same optical axis.
+  const double r = GetParam();
+  const map::SemanticMap& m = sharedWallMap(r);
+  CandidateConfig cfg = wallConfig(r, 4);
+  cfg.margin_distance_m = 0.0;
+  cfg.margin_cone_rad = 0.0;
+  cfg.margin_fov_rad = 0.0;
+  cfg.margin_position_m = 0.15;
+  ViewpointGenerator g(cfg);
+  runToDone(g, m);
+  ASSERT_GT(g.shots().size(), 0u);
+  std::size_t faces_checked = 0;
+  for (const Shot& s : g.shots()) {
+    const Eigen::Vector3d q = g.positionEnuM(s.position);
+    for (std::int32_t pi : g.shotMembers(s)) {
+      const ViewPair& p = g.pairs()[static_cast<std::size_t>(pi)];
+      const FaceRef& face = g.faces()[static_cast<std::size_t>(p.face)].ref;
+      for (int k = 0; k < 27; ++k) {
+        Eigen::Vector3d d((k % 3) - 1.0, ((k / 3) % 3) - 1.0, (k / 9) - 1.0);
+        if (k == 13) d = Eigen::Vector3d::UnitX();  // the centre is checked below
+        const Eigen::Vector3d off = q + d.normalized() * cfg.margin_position_m;
+        EXPECT_TRUE(checkViewGeometry(cfg.view, r, face, off, s.pose.axis_enu).inspected()) << k;
+      }
+      EXPECT_TRUE(checkViewGeometry(cfg.view, r, face, q, s.pose.axis_enu).inspected());
+      ++faces_checked;
+    }
+  }
+  EXPECT_GT(faces_checked, 20u);
+  // And a margin costs candidate cells: a wider one lets fewer pass the geometry.
+  CandidateConfig wide = cfg;
+  wide.margin_position_m = 0.5;
+  ViewpointGenerator h(wide);
+  runToDone(h, m);
+  EXPECT_LT(h.counters().cells_geometric, g.counters().cells_geometric);
+}
+
 INSTANTIATE_TEST_SUITE_P(Resolutions, Candidates, ::testing::Values(1.0, 0.5));
 
 TEST(CandidatesSpecial, UpFacingCameraCannotSeeAWallAboveTheGround) {

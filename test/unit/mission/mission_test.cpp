@@ -111,5 +111,42 @@ TEST(EscapePoint, LeavesABlockedStartForTheNearestFreePoint) {
   EXPECT_FALSE(escapePoint(checker, {0.5, 0.5, 0.5}));
 }
 
+TEST(InspectionPlanner, LooksRoundBeforeItGivesUpOnAnUnseenWorld) {
+  // Nothing mapped: no structure, no free space to look from. The planner turns on the spot a
+  // quarter at a time (a tilted LiDAR would sweep the space round it) and only then gives up.
+  map::MapConfig mc;
+  mc.resolution_m = 1.0;
+  mc.memory_mib = 32;
+  map::SemanticMap m(mc);
+  PlannerSettings s;
+  InspectionPlanner p(s, m);
+  VehicleView v;
+  v.position_enu_m = Eigen::Vector3d(0.3, 0.2, 3.0);
+  v.takeoff_enu_m = v.position_enu_m;
+  v.yaw_enu_rad = 0.25;
+  int turns = 0, other_legs = 0;
+  Leg leg;
+  for (int frame = 0; frame < 20'000 && p.stage() != Stage::kFinished; ++frame) {
+    v.t_s = frame * 0.01;
+    p.observe(v);
+    exec::Budget b = exec::Budget::work(200'000);
+    p.step(b);
+    if (p.nextLeg(v, leg) != LegRequest::kLeg) continue;
+    if (leg.stop.turn) {
+      ++turns;
+      EXPECT_FALSE(leg.stop.capture);
+      EXPECT_NEAR(std::remainder(leg.stop.yaw_enu_rad - v.yaw_enu_rad, 2 * M_PI), M_PI / 2, 1e-9);
+      EXPECT_NEAR((leg.stop.position_enu_m - v.position_enu_m).norm(), 0.0, 1e-12);
+      v.yaw_enu_rad = leg.stop.yaw_enu_rad;  // the executive turns, then asks again
+    } else {
+      ++other_legs;
+    }
+  }
+  EXPECT_EQ(turns, 4);
+  EXPECT_EQ(p.counters().look_turns, 4u);
+  EXPECT_EQ(p.stage(), Stage::kFinished);
+  EXPECT_EQ(p.finishReason(), "no infrastructure found and no frontier left");
+}
+
 }  // namespace
 }  // namespace gatsbi::mission

@@ -669,10 +669,13 @@ int main(int argc, char** argv) {
     const auto u = pl->uninspectable();
     for (std::size_t i = 0; i < u.size() && i < 2000; ++i) r << (i ? ", " : "") << "[" << u[i].i << ", " << u[i].j << ", " << u[i].k << "]";
     r << "], \"uninspectable_count\": " << u.size() << ", \"legs\": " << pl->counters().legs
-      << ", \"frontier_legs\": " << pl->counters().frontier_legs << ", \"lazy_updates\": " << pl->counters().lazy_updates
+      << ", \"frontier_legs\": " << pl->counters().frontier_legs << ", \"look_turns\": " << pl->counters().look_turns << ", \"lazy_updates\": " << pl->counters().lazy_updates
       << ", \"leg_plan_failures\": " << pl->counters().leg_plan_failures << ", \"blacklisted\": " << pl->counters().blacklisted
       << ", \"booked_voxels\": " << pl->book().counters().voxels_inspected
       << ", \"planned_voxels\": " << pl->counters().planned_voxels << ", \"planned_voxels_hit\": " << pl->counters().planned_voxels_hit
+      << ", \"planned_missed\": {\"distance\": " << pl->counters().missed_distance << ", \"cone\": " << pl->counters().missed_cone
+      << ", \"fov\": " << pl->counters().missed_fov << ", \"occluded\": " << pl->counters().missed_occluded
+      << ", \"other\": " << pl->counters().missed_other << "}"
       << ", \"escapes\": " << pl->counters().escapes << ", \"skipped\": " << pl->counters().viewpoints_skipped
       << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure))
       << ", \"last_lazy\": " << jsonString(motion::toString(pl->counters().last_lazy)) << ", \"iterations\": [";
