@@ -18,6 +18,25 @@ constexpr std::size_t kMinPoints = 4096;
 constexpr std::int64_t kTailSteps = 4;
 constexpr std::size_t kSliceUpdates = 16384;
 constexpr std::int64_t kMaxBitsetPasses = 16;  // see the end-of-ray test in traceRaysInBox
+// The tiled bitset: 16³-voxel tiles aligned in key space (each a subtree of the octree), bits in
+// Morton order inside a tile, so that reading the tiles in Morton order gives sorted codes.
+constexpr unsigned kTileShift = 4;
+constexpr std::int32_t kTileVoxels = 1 << kTileShift;       // per axis
+constexpr unsigned kTileBitsShift = 3 * kTileShift;         // 4096 bits, 64 words a tile
+constexpr std::size_t kTileWords = (std::size_t{1} << kTileBitsShift) / 64;
+constexpr std::int32_t kTiledAxisMax = 2048;                // voxels per axis of a tiled pass
+// Six offset tables (x, y, z forwards and reversed) in a block of eight, 64 KiB: a power of two, so
+// that the arena's buddy blocks hold it without rounding up past what the map accounts for.
+constexpr std::size_t kAxisTableEntries = 8 * static_cast<std::size_t>(kTiledAxisMax);
+constexpr std::size_t kMaxTiles = std::size_t{1} << 20;     // bit offsets stay below 2^32
+
+// The end voxel of a ray, as integrateImpl packed it (keys, 16 bits each) back to indices.
+inline void unpackKey(std::uint64_t packed, std::int32_t out[3]) {
+  for (int a = 0; a < 3; ++a) out[a] = static_cast<std::int32_t>((packed >> (16 * a)) & 0xFFFFu) - kKeyOffset;
+}
+
+// Bit i of v moved to bit 3i: a 4-bit axis coordinate's part of a 12-bit Morton code.
+constexpr std::uint32_t spreadTile(std::uint32_t v) { return (v & 1u) | ((v & 2u) << 2) | ((v & 4u) << 4) | ((v & 8u) << 6); }
 
 float logOddsOf(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
 
@@ -111,7 +130,10 @@ void SemanticMap::allocateScratch() {
   std::size_t bitset_words = static_cast<std::size_t>(config_.ray_bitset_mib * kMiB) / 8;
   std::size_t batch = config_.batch_updates;
   std::size_t points = config_.max_points_per_pass;
-  auto bytes = [&] { return bitset_words * 8 + batch * 16 + 4096 * 4 + points * (sizeof(Ray) + 8); };
+  auto tiles = [&] { return std::min(kMaxTiles, bitset_words / kTileWords); };
+  auto bytes = [&] {
+    return bitset_words * 8 + batch * 16 + 4096 * 4 + points * (sizeof(Ray) + 8) + kAxisTableEntries * 4 + tiles() * 8;
+  };
   while (bytes() > share_bytes_ / 2 && (bitset_words > kMinBitsetWords || batch > kMinBatch || points > kMinPoints)) {
     bitset_words = std::max(kMinBitsetWords, bitset_words / 2);
     batch = std::max(kMinBatch, batch / 2);
@@ -125,6 +147,8 @@ void SemanticMap::allocateScratch() {
       radix_count_.assign(4096, 0);
       rays_.assign(points, Ray{});
       endpoints_.assign(points, 0);
+      axis_bits_.assign(kAxisTableEntries, 0);
+      tile_order_.assign(tiles(), 0);
       break;
     } catch (const std::bad_alloc&) {
       ++counters_.alloc_failures;
@@ -134,6 +158,8 @@ void SemanticMap::allocateScratch() {
       radix_count_ = {};
       rays_ = {};
       endpoints_ = {};
+      axis_bits_ = {};
+      tile_order_ = {};
       bitset_words = kMinBitsetWords;
       batch = kMinBatch;
       points = kMinPoints;
@@ -143,7 +169,7 @@ void SemanticMap::allocateScratch() {
   config_.batch_updates = batch_.size();
   config_.max_points_per_pass = rays_.size();
   scratch_bytes_ = bits_.size() * 8 + (batch_.size() + sort_tmp_.size()) * 8 + radix_count_.size() * 4 + rays_.size() * sizeof(Ray) +
-                   endpoints_.size() * 8;
+                   endpoints_.size() * 8 + axis_bits_.size() * 4 + tile_order_.size() * 8;
   tree_cap_bytes_ = share_bytes_ > scratch_bytes_ ? share_bytes_ - scratch_bytes_ : 0;
   tree_.setCapBytes(tree_cap_bytes_);
   // The pool's chunk tables come out of the tree's part too.
@@ -276,6 +302,10 @@ ScanStats SemanticMap::integrateImpl(const ScanInput& scan) {
         ++stats.clipped_at_boundary;
         continue;
       }
+      // The end voxel's key, packed: the tiled passes read it instead of rounding again
+      // (applyEndpoints, which may run after the sparse path reused this buffer, does not).
+      endpoints_[count] = static_cast<std::uint64_t>(ev->i + kKeyOffset) | (static_cast<std::uint64_t>(ev->j + kKeyOffset) << 16) |
+                          (static_cast<std::uint64_t>(ev->k + kKeyOffset) << 32);
       const std::int32_t evv[3] = {ev->i, ev->j, ev->k};
       for (int a = 0; a < 3; ++a) {
         bbox.lo[a] = std::min(bbox.lo[a], evv[a]);
@@ -293,6 +323,8 @@ ScanStats SemanticMap::integrateImpl(const ScanInput& scan) {
 }
 
 void SemanticMap::integratePass(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& bbox, ScanStats& stats) {
+  if (integratePassTiled(origin, ray_count, bbox, stats)) return;
+  // The row-major bitset: for boxes the tiled one cannot hold in few passes.
   const std::int64_t nx = bbox.hi[0] - bbox.lo[0] + 1, ny = bbox.hi[1] - bbox.lo[1] + 1, nz = bbox.hi[2] - bbox.lo[2] + 1;
   const std::int64_t row_bits = (nx + 63) / 64 * 64;
   const std::int64_t cap_bits = static_cast<std::int64_t>(bits_.size()) * 64;
@@ -363,7 +395,268 @@ void SemanticMap::integratePass(const Eigen::Vector3d& origin, std::size_t ray_c
   applyEndpoints(ray_count, stats);
 }
 
-void SemanticMap::applyEndpoints(std::size_t ray_count, ScanStats& stats) {
+// The tiled bitset. The box is cut into 16³ tiles aligned in key space; a tile is a depth-12 subtree
+// of the octree and holds its 4096 bits in Morton order (a 64-bit word is a 4³ brick). A voxel's
+// bit is the sum of three per-axis offsets (tile part + spread coordinate), so the ray walk costs
+// one table read per step, and the distinct voxels come out sorted by reading the tiles in Morton
+// order: no sort of the free updates.
+bool SemanticMap::integratePassTiled(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& bbox, ScanStats& stats) {
+  if (axis_bits_.empty() || tile_order_.empty()) return false;
+  std::int32_t alo[3];
+  std::int64_t nt[3];
+  for (int a = 0; a < 3; ++a) {
+    alo[a] = bbox.lo[a] & ~(kTileVoxels - 1);  // floor to a multiple of 16 (the key offset is one too)
+    nt[a] = ((static_cast<std::int64_t>(bbox.hi[a]) - alo[a]) >> kTileShift) + 1;
+    if (nt[a] * kTileVoxels > kTiledAxisMax) return false;
+  }
+  const std::int64_t tile_cap = static_cast<std::int64_t>(std::min(tile_order_.size(), bits_.size() / kTileWords));
+  std::int64_t band_ty = nt[1], band_tz = nt[2];
+  if (nt[0] * nt[1] * nt[2] > tile_cap) {
+    if (nt[0] * nt[1] <= tile_cap) {
+      band_tz = tile_cap / (nt[0] * nt[1]);
+    } else if (nt[0] <= tile_cap) {
+      band_tz = 1;
+      band_ty = tile_cap / nt[0];
+    } else {
+      return false;
+    }
+  }
+  const std::int64_t passes = ((nt[1] + band_ty - 1) / band_ty) * ((nt[2] + band_tz - 1) / band_tz);
+  if (passes > kMaxBitsetPasses) return false;
+  const bool clip = passes > 1;
+  const bool merge_endpoints = passes == 1;
+  const std::int32_t off = kKeyOffset;
+  std::uint32_t* const part[3] = {axis_bits_.data(), axis_bits_.data() + kTiledAxisMax, axis_bits_.data() + 2 * kTiledAxisMax};
+  std::uint64_t* const bits = bits_.data();
+  std::size_t batch_n = 0;
+  for (std::int64_t tz0 = 0; tz0 < nt[2]; tz0 += band_tz) {
+    for (std::int64_t ty0 = 0; ty0 < nt[1]; ty0 += band_ty) {
+      const std::int64_t pt[3] = {nt[0], std::min(band_ty, nt[1] - ty0), std::min(band_tz, nt[2] - tz0)};
+      Box sub{{alo[0], static_cast<std::int32_t>(alo[1] + ty0 * kTileVoxels), static_cast<std::int32_t>(alo[2] + tz0 * kTileVoxels)}, {}};
+      for (int a = 0; a < 3; ++a) sub.hi[a] = static_cast<std::int32_t>(sub.lo[a] + pt[a] * kTileVoxels - 1);
+      ++stats.passes;
+      const std::int64_t tile_mult[3] = {1, pt[0], pt[0] * pt[1]};
+      for (int a = 0; a < 3; ++a) {
+        const std::int64_t extent = pt[a] * kTileVoxels;
+        std::uint32_t* const reversed = part[a] + 3 * kTiledAxisMax;  // the same offsets, last voxel first
+        for (std::int64_t c = 0; c < extent; ++c) {
+          part[a][c] = static_cast<std::uint32_t>((((c >> kTileShift) * tile_mult[a]) << kTileBitsShift) |
+                                                  (spreadTile(static_cast<std::uint32_t>(c & (kTileVoxels - 1))) << a));
+          reversed[extent - 1 - c] = part[a][c];
+        }
+        axis_extent_[a] = static_cast<std::int32_t>(extent);
+      }
+      const std::size_t tiles = static_cast<std::size_t>(pt[0] * pt[1] * pt[2]);
+      std::memset(bits, 0, tiles * kTileWords * 8);
+      traceRaysTiled(origin, ray_count, sub, clip);
+      // Prefer occupied over free (as OctoMap does): a voxel holding an endpoint is not freed.
+      for (std::size_t r = 0; r < ray_count; ++r) {
+        if (!(rays_[r].flags & kRayHit)) continue;
+        std::int32_t ev[3];
+        unpackKey(endpoints_[r], ev);
+        if (ev[0] < sub.lo[0] || ev[0] > sub.hi[0] || ev[1] < sub.lo[1] || ev[1] > sub.hi[1] || ev[2] < sub.lo[2] || ev[2] > sub.hi[2]) continue;
+        const std::uint32_t bit = part[0][ev[0] - sub.lo[0]] + part[1][ev[1] - sub.lo[1]] + part[2][ev[2] - sub.lo[2]];
+        bits[bit >> 6] &= ~(1ull << (bit & 63));
+      }
+      // Tiles in Morton order of their key-space position (a tile's code is the top 36 bits of its
+      // voxels' codes), then each tile's words in order: the codes come out ascending.
+      std::size_t t = 0;
+      for (std::int64_t tz = 0; tz < pt[2]; ++tz) {
+        for (std::int64_t ty = 0; ty < pt[1]; ++ty) {
+          for (std::int64_t tx = 0; tx < pt[0]; ++tx, ++t) {
+            const auto kt = [&](int a, std::int64_t c) { return static_cast<std::uint32_t>((sub.lo[a] + off + c * kTileVoxels) >> kTileShift); };
+            tile_order_[t] = (detail::mortonOfKey(kt(0, tx), kt(1, ty), kt(2, tz)) << 20) | t;
+          }
+        }
+      }
+      std::sort(tile_order_.begin(), tile_order_.begin() + static_cast<std::ptrdiff_t>(tiles));
+      // In a single pass the occupied endpoints join the same sorted batch (they are distinct from
+      // the free voxels, whose bits were just cleared): one walk of the tree instead of two.
+      const std::size_t ep_n = merge_endpoints ? collectEndpoints(ray_count) : 0;
+      std::size_t ep_i = 0;
+      const std::uint64_t* const eps = endpoints_.data();
+      constexpr std::uint64_t kNoEndpoint = ~std::uint64_t{0};
+      std::uint64_t next_ep = ep_n > 0 ? (eps[0] & detail::kMortonMask) : kNoEndpoint;
+      // The batch is filled through locals (flushBatch takes its count by reference, which would
+      // keep the count in memory in this loop).
+      std::uint64_t* const batch = batch_.data();
+      const std::size_t batch_cap = batch_.size();
+      const auto push = [&](std::uint64_t code) {
+        batch[batch_n++] = code;
+        if (batch_n == batch_cap) {
+          std::size_t n = batch_n;
+          flushBatch(n, stats, true);
+          batch_n = 0;
+        }
+      };
+      for (std::size_t i = 0; i < tiles; ++i) {
+        const std::size_t tile = static_cast<std::size_t>(tile_order_[i] & (kMaxTiles - 1));
+        const std::uint64_t tile_code = (tile_order_[i] >> 20) << kTileBitsShift;
+        const std::uint64_t* words = bits + tile * kTileWords;
+        // Under the mission gate, a tile that is not wholly inside the mission box is checked voxel
+        // by voxel (the key of a voxel is read back from its code).
+        bool check = false;
+        if (mission_gate_) {
+          const std::uint32_t kx0 = static_cast<std::uint32_t>(sub.lo[0] + off) + static_cast<std::uint32_t>((tile % static_cast<std::size_t>(pt[0])) * kTileVoxels);
+          const std::uint32_t ky0 = static_cast<std::uint32_t>(sub.lo[1] + off) + static_cast<std::uint32_t>((tile / static_cast<std::size_t>(pt[0]) % static_cast<std::size_t>(pt[1])) * kTileVoxels);
+          const std::uint32_t kz0 = static_cast<std::uint32_t>(sub.lo[2] + off) + static_cast<std::uint32_t>((tile / static_cast<std::size_t>(pt[0] * pt[1])) * kTileVoxels);
+          const auto k0 = [&](int a) { return static_cast<std::int32_t>(a == 0 ? kx0 : a == 1 ? ky0 : kz0); };
+          for (int a = 0; a < 3; ++a) check = check || k0(a) < mission_box_.lo[a] || k0(a) + kTileVoxels - 1 > mission_box_.hi[a];
+        }
+        for (std::size_t w = 0; w < kTileWords; ++w) {
+          std::uint64_t word = words[w];
+          while (word != 0) {
+            const int b = __builtin_ctzll(word);
+            word &= word - 1;
+            const std::uint64_t code = tile_code | (w << 6) | static_cast<std::uint64_t>(b);
+            if (check) {
+              std::uint32_t k[3] = {0, 0, 0};
+              for (unsigned bitpos = 0; bitpos < 48; ++bitpos) k[bitpos % 3] |= static_cast<std::uint32_t>((code >> bitpos) & 1u) << (bitpos / 3);
+              if (!insideMission(static_cast<std::int32_t>(k[0]), static_cast<std::int32_t>(k[1]), static_cast<std::int32_t>(k[2]))) {
+                ++counters_.dropped_updates_outside_mission;
+                continue;
+              }
+            }
+            while (next_ep < code) {
+              push(eps[ep_i++]);
+              next_ep = ep_i < ep_n ? (eps[ep_i] & detail::kMortonMask) : kNoEndpoint;
+            }
+            push(code);
+          }
+        }
+      }
+      while (ep_i < ep_n) push(eps[ep_i++]);
+      std::size_t n = batch_n;
+      flushBatch(n, stats, true);
+      batch_n = 0;
+    }
+  }
+  if (!merge_endpoints) applyEndpoints(ray_count, stats);
+  return true;
+}
+
+void SemanticMap::traceRaysTiled(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip) {
+  const std::uint32_t* const part[3] = {axis_bits_.data(), axis_bits_.data() + kTiledAxisMax, axis_bits_.data() + 2 * kTiledAxisMax};
+  const auto ovo = indexAt(origin);
+  const std::int32_t ov[3] = {ovo->i, ovo->j, ovo->k};
+  const double o[3] = {origin.x(), origin.y(), origin.z()};
+  const float of[3] = {static_cast<float>(origin.x()), static_cast<float>(origin.y()), static_cast<float>(origin.z())};
+  const double r = res_m_;
+  std::uint64_t* const bits = bits_.data();
+
+  for (std::size_t ri = 0; ri < ray_count; ++ri) {
+    const Ray& ray = rays_[ri];
+    std::int32_t ev[3];
+    unpackKey(endpoints_[ri], ev);
+    if (clip) {
+      bool overlaps = true;
+      for (int a = 0; a < 3; ++a) overlaps = overlaps && std::max(ov[a], ev[a]) >= sub.lo[a] && std::min(ov[a], ev[a]) <= sub.hi[a];
+      if (!overlaps) continue;
+    }
+    // Direction normalised in float from float end points, and voxel borders as centre ± r/2,
+    // as OctoMap's computeRayKeys does: both then take the same steps in near-ties.
+    float df[3] = {ray.end[0] - of[0], ray.end[1] - of[1], ray.end[2] - of[2]};
+    const float lf = static_cast<float>(std::sqrt(static_cast<double>(df[0] * df[0] + df[1] * df[1] + df[2] * df[2])));
+    if (!(lf > 0.0f)) continue;
+    double dir[3];
+    for (int a = 0; a < 3; ++a) dir[a] = static_cast<double>(df[a] / lf);
+    const double length = lf;
+    // Amanatides–Woo over integer voxel indices, exactly as traceRaysInBox (fixed step count, an
+    // exhausted axis is never taken again, OctoMap's early stop in the last voxels).
+    double tmax[3], tdelta[3];
+    std::int32_t rem[3], step[3];
+    std::int64_t n = 0;
+    for (int a = 0; a < 3; ++a) {
+      const std::int32_t diff = ev[a] - ov[a];
+      rem[a] = diff >= 0 ? diff : -diff;
+      step[a] = diff > 0 ? 1 : -1;
+      n += rem[a];
+      if (rem[a] == 0 || dir[a] == 0.0) {
+        tmax[a] = kInf;
+        tdelta[a] = kInf;
+      } else {
+        const double border = (ov[a] + 0.5) * r + static_cast<double>(static_cast<float>((diff > 0 ? 0.5 : -0.5) * r));
+        tmax[a] = (border - o[a]) / dir[a];
+        tdelta[a] = r / std::fabs(dir[a]);
+      }
+    }
+    for (int a = 0; a < 3; ++a) {
+      if (rem[a] > 0 && tmax[a] == kInf) tmax[a] = 0.0;
+    }
+    if (!clip) {
+      // Each axis walks a pointer through its offset table, always forwards (a negative step
+      // reads the reversed table), and is exhausted when the pointer reaches its end: few enough
+      // live values to stay in registers. The last kTailSteps steps carry OctoMap's early-stop test.
+      const std::uint32_t* q[3];
+      const std::uint32_t* qe[3];
+      for (int a = 0; a < 3; ++a) {
+        const std::int32_t c = ov[a] - sub.lo[a];
+        q[a] = step[a] > 0 ? part[a] + c : part[a] + 3 * kTiledAxisMax + (axis_extent_[a] - 1 - c);
+        qe[a] = q[a] + rem[a];
+      }
+      const std::uint32_t *q0 = q[0], *q1 = q[1], *q2 = q[2];
+      const std::uint32_t *const e0 = qe[0], *const e1 = qe[1], *const e2 = qe[2];
+      double t0 = tmax[0], t1 = tmax[1], t2 = tmax[2];
+      const double d0 = tdelta[0], d1 = tdelta[1], d2 = tdelta[2];
+      std::uint32_t b0 = *q0, b1 = *q1, b2 = *q2;
+      for (; n > kTailSteps; --n) {
+        const std::uint32_t bit = b0 + b1 + b2;
+        bits[bit >> 6] |= 1ull << (bit & 63);
+        if (t0 < t1) {
+          if (t0 < t2) {
+            t0 = (++q0 == e0) ? kInf : t0 + d0;
+            b0 = *q0;
+          } else {
+            t2 = (++q2 == e2) ? kInf : t2 + d2;
+            b2 = *q2;
+          }
+        } else if (t1 < t2) {
+          t1 = (++q1 == e1) ? kInf : t1 + d1;
+          b1 = *q1;
+        } else {
+          t2 = (++q2 == e2) ? kInf : t2 + d2;
+          b2 = *q2;
+        }
+      }
+      for (; n > 0; --n) {
+        const std::uint32_t bit = *q0 + *q1 + *q2;
+        bits[bit >> 6] |= 1ull << (bit & 63);
+        if (t0 < t1) {
+          if (t0 < t2) {
+            t0 = (++q0 == e0) ? kInf : t0 + d0;
+          } else {
+            t2 = (++q2 == e2) ? kInf : t2 + d2;
+          }
+        } else if (t1 < t2) {
+          t1 = (++q1 == e1) ? kInf : t1 + d1;
+        } else {
+          t2 = (++q2 == e2) ? kInf : t2 + d2;
+        }
+        if (n > 1 && std::min(t0, std::min(t1, t2)) > length) break;
+      }
+    } else {
+      std::int32_t cur[3] = {ov[0], ov[1], ov[2]};
+      bool entered = false;
+      for (; n > 0; --n) {
+        const bool inside = cur[0] >= sub.lo[0] && cur[0] <= sub.hi[0] && cur[1] >= sub.lo[1] && cur[1] <= sub.hi[1] &&
+                            cur[2] >= sub.lo[2] && cur[2] <= sub.hi[2];
+        if (inside) {
+          entered = true;
+          const std::uint32_t bit = part[0][cur[0] - sub.lo[0]] + part[1][cur[1] - sub.lo[1]] + part[2][cur[2] - sub.lo[2]];
+          bits[bit >> 6] |= 1ull << (bit & 63);
+        } else if (entered) {
+          break;  // a segment meets a box in one interval
+        }
+        int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
+        cur[a] += step[a];
+        tmax[a] = (--rem[a] == 0) ? kInf : tmax[a] + tdelta[a];
+        if (n <= kTailSteps && n > 1 && std::min(tmax[0], std::min(tmax[1], tmax[2])) > length) break;
+      }
+    }
+  }
+}
+
+std::size_t SemanticMap::collectEndpoints(std::size_t ray_count) {
   const std::int32_t off = kKeyOffset;
   // Occupied endpoints: distinct voxels, infrastructure if any of its points is.
   std::size_t m = 0;
@@ -395,6 +688,11 @@ void SemanticMap::applyEndpoints(std::size_t ray_count, ScanStats& stats) {
       endpoints_[u++] = endpoints_[i];
     }
   }
+  return u;
+}
+
+void SemanticMap::applyEndpoints(std::size_t ray_count, ScanStats& stats) {
+  const std::size_t u = collectEndpoints(ray_count);
   if (u > 0) {
     maybeReduce();
     const bool root_new = tree_.rootNode() == nullptr;
@@ -594,9 +892,9 @@ void SemanticMap::traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_
   }
 }
 
-void SemanticMap::flushBatch(std::size_t& n, ScanStats& stats) {
+void SemanticMap::flushBatch(std::size_t& n, ScanStats& stats, bool sorted) {
   if (n == 0) return;
-  detail::radixSortCodes(batch_.data(), sort_tmp_.data(), radix_count_.data(), n);
+  if (!sorted) detail::radixSortCodes(batch_.data(), sort_tmp_.data(), radix_count_.data(), n);
   // Applied in slices so that the memory check runs often enough near the cap; each slice is a
   // sorted run of its own.
   for (std::size_t at = 0; at < n; at += kSliceUpdates) {
@@ -604,6 +902,10 @@ void SemanticMap::flushBatch(std::size_t& n, ScanStats& stats) {
     maybeReduce();
     const bool root_new = tree_.rootNode() == nullptr;
     batch_dropped_ = 0;
+    batch_dropped_occupied_ = 0;
+    // Occupied updates ride in the batch when the pass merged the endpoints into it.
+    std::size_t occupied = 0;
+    for (std::size_t i = at; i < at + len; ++i) occupied += (batch_[i] & detail::kOccupiedFlag) ? 1 : 0;
     SemanticNode* root = tree_.ensureRoot();
     if (root == nullptr) {
       counters_.dropped_updates_memory += len;
@@ -611,7 +913,8 @@ void SemanticMap::flushBatch(std::size_t& n, ScanStats& stats) {
     }
     applySorted(root, 0, root_new, batch_.data() + at, batch_.data() + at + len);
     if (root_new && batch_dropped_ == len) tree_.deleteRoot();
-    stats.free_updates += len - batch_dropped_;
+    stats.free_updates += (len - occupied) - (batch_dropped_ - batch_dropped_occupied_);
+    stats.occupied_updates += occupied - batch_dropped_occupied_;
   }
   n = 0;
   noteTreeBytes();
@@ -629,6 +932,12 @@ void SemanticMap::noteTreeBytes() { peak_tree_bytes_ = std::max(peak_tree_bytes_
 // OctoMap's updateNode (early exit at the clamp, add, clamp); each touched inner node is pruned or
 // takes the maximum of its children once, after all its updates, instead of once per update.
 
+void SemanticMap::dropUpdates(const std::uint64_t* b, const std::uint64_t* e) {
+  counters_.dropped_updates_memory += static_cast<std::uint64_t>(e - b);
+  batch_dropped_ += static_cast<std::size_t>(e - b);
+  for (const std::uint64_t* p = b; p != e; ++p) batch_dropped_occupied_ += (*p & detail::kOccupiedFlag) ? 1 : 0;
+}
+
 bool SemanticMap::rangeIsNoOp(const SemanticNode* node, const std::uint64_t* b, const std::uint64_t* e) const {
   const float v = node->getLogOdds();
   const std::uint8_t s = node->semantic();
@@ -643,10 +952,30 @@ bool SemanticMap::rangeIsNoOp(const SemanticNode* node, const std::uint64_t* b, 
   return true;
 }
 
-void SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t code, std::uint64_t voxels) {
-  const Label before = just_created ? Label::kUnknown : classify(node);
-  float v = just_created ? 0.0f : node->getLogOdds();
-  std::uint8_t s = just_created ? 0 : node->semantic();
+bool SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t code, std::uint64_t voxels) {
+  if (!(code & detail::kOccupiedFlag) && !just_created) {
+    // The common case, a free update of a voxel that is free already: it stays free, so the
+    // label counts do not move.
+    const float v0 = node->getLogOdds();
+    if (v0 < occ_log_) {
+      float v = v0;
+      if (!(v <= clamp_min_log_)) {
+        v += miss_log_;
+        if (v < clamp_min_log_) v = clamp_min_log_;
+      }
+      std::uint8_t s = node->semantic();
+      if (v <= clamp_min_log_ && (s & SemanticNode::kFaceMask) == 0) s = 0;
+      if (v == v0 && s == node->semantic() && node->flags() == 0) return false;
+      node->setLogOdds(v);
+      node->setSemantic(s);
+      node->setFlags(0);
+      return true;
+    }
+  }
+  const float v0 = just_created ? 0.0f : node->getLogOdds();
+  const std::uint8_t s0 = just_created ? 0 : node->semantic();
+  float v = v0;
+  std::uint8_t s = s0;
   if (code & detail::kOccupiedFlag) {
     if (!(v >= clamp_max_log_)) {
       v += hit_log_;
@@ -663,6 +992,9 @@ void SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
     // through) must not come back uninspected when it is hit again.
     if (v <= clamp_min_log_ && (s & SemanticNode::kFaceMask) == 0) s = 0;
   }
+  // At a clamp already (most free updates in mapped space): nothing to write, nothing to count.
+  if (!just_created && v == v0 && s == s0 && node->flags() == 0) return false;
+  const Label before = just_created ? Label::kUnknown : classify(node);
   node->setLogOdds(v);
   node->setSemantic(s);
   node->setFlags(0);
@@ -671,12 +1003,15 @@ void SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
     addCounts(before, voxels, -1);
     addCounts(after, voxels, +1);
   }
+  return true;
 }
 
-void SemanticMap::finalizeInner(SemanticNode* node) {
+bool SemanticMap::finalizeInner(SemanticNode* node) {
   // One pass over the children: prune when all eight are equal leaves, else take the maximum
   // log-odds (OctoMap's inner-node rule) and the union of the infrastructure bits (a hint that
   // lets queries skip subtrees without infrastructure).
+  const float v0 = node->getLogOdds();
+  const std::uint8_t s0 = node->semantic(), f0 = node->flags();
   const SemanticNode* first = node->child(0);
   bool collapsible = first != nullptr && !first->hasAnyChild();
   float v = -std::numeric_limits<float>::infinity();
@@ -691,19 +1026,21 @@ void SemanticMap::finalizeInner(SemanticNode* node) {
     v = std::max(v, c->getLogOdds());
     s |= c->semantic() & SemanticNode::kInfraBit;
   }
-  if (collapsible && tree_.pruneIfCollapsible(node)) return;
+  if (collapsible && tree_.pruneIfCollapsible(node)) return true;
   if (v != -std::numeric_limits<float>::infinity()) node->setLogOdds(v);
   node->setSemantic(s);
   node->setFlags(0);
+  return node->getLogOdds() != v0 || s != s0 || f0 != 0;
 }
 
-void SemanticMap::applySorted(SemanticNode* node, unsigned depth, bool just_created, const std::uint64_t* b, const std::uint64_t* e) {
+bool SemanticMap::applySorted(SemanticNode* node, unsigned depth, bool just_created, const std::uint64_t* b, const std::uint64_t* e) {
   if (depth == kTreeDepth) {
+    bool changed = false;
     for (const std::uint64_t* p = b; p != e; ++p) {
-      applyLeaf(node, just_created, *p, 1);
+      changed = applyLeaf(node, just_created, *p, 1) || changed;
       just_created = false;
     }
-    return;
+    return changed;
   }
   const bool leaf = just_created || !node->hasAnyChild();
   if (leaf && static_cast<std::uint64_t>(e - b) == blockVoxels(depth)) {
@@ -712,49 +1049,63 @@ void SemanticMap::applySorted(SemanticNode* node, unsigned depth, bool just_crea
     const std::uint64_t flags = *b & ~detail::kMortonMask;
     const std::uint64_t* p = b + 1;
     while (p != e && (*p & ~detail::kMortonMask) == flags) ++p;
-    if (p == e) {
-      applyLeaf(node, just_created, *b, blockVoxels(depth));
-      return;
-    }
+    if (p == e) return applyLeaf(node, just_created, *b, blockVoxels(depth));
   }
+  bool changed = just_created;
+  // A new node, or a pruned block split here: it was a leaf for the parent and is not any more.
+  bool structural = just_created;
   if (!just_created && !node->hasAnyChild()) {
     // A pruned (or coarsened) leaf covering a block: most batches leave it as it is.
-    if (rangeIsNoOp(node, b, e)) return;
+    if (rangeIsNoOp(node, b, e)) return false;
     if (!tree_.expandLeaf(node)) {
-      counters_.dropped_updates_memory += static_cast<std::uint64_t>(e - b);
-      batch_dropped_ += static_cast<std::size_t>(e - b);
-      return;
+      dropUpdates(b, e);
+      return false;
     }
+    changed = true;
+    structural = true;
+  }
+  // The walk is bound by memory latency: ask for every child at once (finalizeInner reads all
+  // eight anyway) instead of one after the other.
+  if (node->hasChildArray()) {
+    for (unsigned i = 0; i < 8; ++i) __builtin_prefetch(node->child(i));
   }
   if (depth + 1 == kTreeDepth) {
     // Children are voxels: one code each (codes are distinct), no further partitioning.
     for (const std::uint64_t* p = b; p != e; ++p) {
       const unsigned c = static_cast<unsigned>(*p & 7u);
-      if (p + 2 < e) __builtin_prefetch(node->child(static_cast<unsigned>(p[2] & 7u)));
       SemanticNode* child = node->child(c);
       bool created = false;
       if (child == nullptr) {
         child = tree_.newChild(node, c);
         if (child == nullptr) {
-          ++counters_.dropped_updates_memory;
-          ++batch_dropped_;
+          dropUpdates(p, p + 1);
           continue;
         }
         created = true;
       }
-      applyLeaf(child, created, *p, 1);
+      changed = applyLeaf(child, created, *p, 1) || changed;
     }
-    if (node->hasAnyChild()) finalizeInner(node);
-    return;
+    if (!changed) return false;
+    return !node->hasAnyChild() || finalizeInner(node) || structural;
   }
   const bool bisect = e - b > 32;
   for (const std::uint64_t* p = b; p != e;) {
     const unsigned c = detail::childAt(*p, depth);
     const std::uint64_t* q = p + 1;
     if (bisect) {
-      // The range is sorted and shares the prefix above this depth, so the child index rises
-      // monotonically along it.
-      q = std::partition_point(q, e, [&](std::uint64_t code) { return detail::childAt(code, depth) == c; });
+      // The range is sorted and shares the prefix above this depth, so child c's codes are those
+      // below the first code of child c + 1: a branch-free lower bound (a data-dependent branch
+      // here mispredicts about every other time).
+      const unsigned shift = 3u * (kTreeDepth - 1u - depth);
+      const std::uint64_t limit = (((*p & detail::kMortonMask) >> shift) + 1u) << shift;
+      const std::uint64_t* lo = q;
+      std::size_t len = static_cast<std::size_t>(e - q);
+      while (len > 1) {
+        const std::size_t half = len / 2;
+        lo = (lo[half - 1] & detail::kMortonMask) < limit ? lo + half : lo;
+        len -= half;
+      }
+      q = lo + ((len == 1 && (*lo & detail::kMortonMask) < limit) ? 1 : 0);
     } else {
       while (q != e && detail::childAt(*q, depth) == c) ++q;
     }
@@ -764,21 +1115,24 @@ void SemanticMap::applySorted(SemanticNode* node, unsigned depth, bool just_crea
     if (child == nullptr) {
       child = tree_.newChild(node, c);
       if (child == nullptr) {
-        counters_.dropped_updates_memory += static_cast<std::uint64_t>(q - p);
-        batch_dropped_ += static_cast<std::size_t>(q - p);
+        dropUpdates(p, q);
         p = q;
         continue;
       }
       created = true;
     }
     const std::size_t dropped_before = batch_dropped_;
-    applySorted(child, depth + 1, created, p, q);
+    changed = applySorted(child, depth + 1, created, p, q) || changed;
     // A new node whose every update was refused would read as a known block: remove it. (A new
     // node may also end childless because it was pruned; then its updates were applied.)
-    if (created && batch_dropped_ - dropped_before == static_cast<std::size_t>(q - p)) tree_.deleteChildSubtree(node, c);
+    if (created && batch_dropped_ - dropped_before == static_cast<std::size_t>(q - p)) {
+      tree_.deleteChildSubtree(node, c);
+      changed = true;
+    }
     p = q;
   }
-  if (node->hasAnyChild()) finalizeInner(node);
+  if (!changed) return false;
+  return !node->hasAnyChild() || finalizeInner(node) || structural;
 }
 
 // ------------------------------------------------------------------------------------------------

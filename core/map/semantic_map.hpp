@@ -242,14 +242,24 @@ class SemanticMap {
   void allocateScratch();
   ScanStats integrateImpl(const ScanInput& scan);
   void integratePass(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& bbox, ScanStats& stats);
+  bool integratePassTiled(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& bbox, ScanStats& stats);
+  void traceRaysTiled(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip);
   void integrateSparse(const Eigen::Vector3d& origin, std::size_t ray_count, ScanStats& stats);
   void applyEndpoints(std::size_t ray_count, ScanStats& stats);
+  // Sorted, distinct endpoint codes (occupied flag, infrastructure flag if any of its points is)
+  // into endpoints_; returns how many.
+  std::size_t collectEndpoints(std::size_t ray_count);
+  void dropUpdates(const std::uint64_t* b, const std::uint64_t* e);
   void traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip);
-  void flushBatch(std::size_t& n, ScanStats& stats);
-  void applySorted(SemanticNode* node, unsigned depth, bool just_created, const std::uint64_t* b, const std::uint64_t* e);
-  void applyLeaf(SemanticNode* node, bool just_created, std::uint64_t code, std::uint64_t voxels);
+  void flushBatch(std::size_t& n, ScanStats& stats, bool sorted = false);
+  // Both return whether the node changed as its parent sees it (value, semantic byte, flags, leaf
+  // or not): a parent none of whose children changed so keeps its maximum and pruning state and
+  // is not finalized again.
+  bool applySorted(SemanticNode* node, unsigned depth, bool just_created, const std::uint64_t* b, const std::uint64_t* e);
+  bool applyLeaf(SemanticNode* node, bool just_created, std::uint64_t code, std::uint64_t voxels);
   bool rangeIsNoOp(const SemanticNode* node, const std::uint64_t* b, const std::uint64_t* e) const;
-  void finalizeInner(SemanticNode* node);
+  // Returns whether the node's own summary (maximum, infrastructure bit, flags, pruned) changed.
+  bool finalizeInner(SemanticNode* node);
   void noteTreeBytes();
   void maybeReduce();
   bool insideMission(std::int32_t x, std::int32_t y, std::int32_t z) const;
@@ -288,6 +298,11 @@ class SemanticMap {
   std::vector<std::uint32_t> radix_count_;
   std::vector<Ray> rays_;
   std::vector<std::uint64_t> endpoints_;
+  // The tiled bitset (see integratePassTiled): per-axis bit offsets of a pass, and its tiles in
+  // Morton order.
+  std::vector<std::uint32_t> axis_bits_;
+  std::int32_t axis_extent_[3] = {0, 0, 0};
+  std::vector<std::uint64_t> tile_order_;
 
   std::size_t share_bytes_ = 0;
   std::size_t scratch_bytes_ = 0;
@@ -304,6 +319,7 @@ class SemanticMap {
 
   // Per-batch state of the tree walk.
   std::size_t batch_dropped_ = 0;
+  std::size_t batch_dropped_occupied_ = 0;
 
   LabelCounts counts_;
   MapCounters counters_;

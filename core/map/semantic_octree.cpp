@@ -13,9 +13,13 @@ SemanticOcTree::SemanticOcTree(double resolution_m) : octomap::OccupancyOcTreeBa
 }
 
 SemanticOcTree::~SemanticOcTree() {
-  clear();
+  // Every node lives in a chunk: releasing the chunks releases the tree, without walking it.
+  // The root is forgotten first so that OctoMap's base destructor finds nothing to delete.
+  root = nullptr;
+  tree_size = 0;
   for (const Chunk& c : chunks_) ::operator delete(c.base);
   chunks_.clear();
+  by_base_.clear();
 }
 
 void SemanticOcTree::setCapBytes(std::size_t cap_bytes) {
@@ -27,6 +31,7 @@ void SemanticOcTree::setCapBytes(std::size_t cap_bytes) {
   const std::size_t max_chunks = cap_bytes / kChunkBytes + 1;
   try {
     if (chunks_.capacity() < max_chunks) chunks_.reserve(max_chunks);
+    if (by_base_.capacity() < max_chunks) by_base_.reserve(max_chunks);
     for (auto& p : partial_) {
       if (p.capacity() < max_chunks) p.reserve(max_chunks);
     }
@@ -36,21 +41,22 @@ void SemanticOcTree::setCapBytes(std::size_t cap_bytes) {
 }
 
 std::size_t SemanticOcTree::tableBytes() const {
-  return chunks_.capacity() * sizeof(Chunk) + (partial_[0].capacity() + partial_[1].capacity()) * sizeof(std::uint8_t*);
+  return chunks_.capacity() * sizeof(Chunk) + by_base_.capacity() * sizeof(ChunkRef) +
+         (partial_[0].capacity() + partial_[1].capacity()) * sizeof(std::uint32_t);
 }
 
 std::size_t SemanticOcTree::findChunk(const void* p) const {
   const auto* a = static_cast<const std::uint8_t*>(p);
-  std::size_t lo = 0, hi = chunks_.size();
-  while (hi - lo > 1) {
-    const std::size_t mid = (lo + hi) / 2;
-    if (chunks_[mid].base <= a) {
-      lo = mid;
-    } else {
-      hi = mid;
-    }
+  // The last chunk whose base is not above p, by a branch-free bisection (a slot's chunk is as
+  // good as random, so a branch here would mispredict half the time).
+  const ChunkRef* lo = by_base_.data();
+  std::size_t len = by_base_.size();
+  while (len > 1) {
+    const std::size_t half = len / 2;
+    lo = lo[half].base <= a ? lo + half : lo;
+    len -= half;
   }
-  return lo;
+  return lo->index;
 }
 
 double SemanticOcTree::fill() const {
@@ -80,11 +86,12 @@ bool SemanticOcTree::chunkFor(unsigned kind) {
   if (kind_chunks_[kind] >= kind_cap_chunks_[kind]) return false;
   // An empty chunk of the other kind changes kind first (no new memory).
   if (empty_chunks_[other] > 0) {
-    for (Chunk& c : chunks_) {
+    for (std::uint32_t ci = 0; ci < chunks_.size(); ++ci) {
+      Chunk& c = chunks_[ci];
       if (c.kind != other || c.live != 0) continue;
       auto& op = partial_[other];
       for (std::size_t i = 0; i < op.size(); ++i) {
-        if (op[i] == c.base) {
+        if (op[i] == ci) {
           op[i] = op.back();
           op.pop_back();
           break;
@@ -99,7 +106,7 @@ bool SemanticOcTree::chunkFor(unsigned kind) {
       c.free_count = 0;
       c.bump = 0;
       c.in_partial = true;
-      partial_[kind].push_back(c.base);
+      partial_[kind].push_back(ci);
       free_slots_[kind] += slotsPerChunk(kind);
       ++empty_chunks_[kind];
       return true;
@@ -112,12 +119,14 @@ bool SemanticOcTree::chunkFor(unsigned kind) {
   c.base = base;
   c.kind = static_cast<std::uint8_t>(kind);
   c.in_partial = true;
-  // Capacity is reserved: neither insert allocates.
-  const auto at = std::upper_bound(chunks_.begin(), chunks_.end(), base, [](const std::uint8_t* b, const Chunk& ch) { return b < ch.base; });
-  chunks_.insert(at, c);
+  // Capacity is reserved: neither push nor insert allocates.
+  const auto index = static_cast<std::uint32_t>(chunks_.size());
+  chunks_.push_back(c);
+  const auto at = std::upper_bound(by_base_.begin(), by_base_.end(), base, [](const std::uint8_t* b, const ChunkRef& r) { return b < r.base; });
+  by_base_.insert(at, ChunkRef{base, index});
   ++chunk_count_;
   ++kind_chunks_[kind];
-  partial_[kind].push_back(base);
+  partial_[kind].push_back(index);
   free_slots_[kind] += slotsPerChunk(kind);
   ++empty_chunks_[kind];
   return true;
@@ -130,7 +139,7 @@ void* SemanticOcTree::takeSlot(unsigned kind) {
       ++refused_;
       return nullptr;
     }
-    Chunk& c = chunks_[findChunk(partial.back())];
+    Chunk& c = chunks_[partial.back()];
     void* p = nullptr;
     if (c.free != nullptr) {
       FreeSlot* s = c.free;
@@ -153,7 +162,8 @@ void* SemanticOcTree::takeSlot(unsigned kind) {
 }
 
 void SemanticOcTree::giveSlot(unsigned kind, void* p) {
-  Chunk& c = chunks_[findChunk(p)];
+  const std::size_t ci = findChunk(p);
+  Chunk& c = chunks_[ci];
   auto* s = static_cast<FreeSlot*>(p);
   s->next = c.free;
   c.free = s;
@@ -162,7 +172,7 @@ void SemanticOcTree::giveSlot(unsigned kind, void* p) {
   if (--c.live == 0) ++empty_chunks_[kind];
   if (!c.in_partial) {
     c.in_partial = true;
-    partial_[kind].push_back(c.base);
+    partial_[kind].push_back(static_cast<std::uint32_t>(ci));
   }
 }
 
@@ -208,7 +218,9 @@ SemanticNode* SemanticOcTree::ensureRoot() {
 }
 
 SemanticNode* SemanticOcTree::newChild(SemanticNode* parent, unsigned i) {
-  if (!canAllocate(1, parent->hasChildArray() ? 0 : 1)) {
+  // Free slots at hand (the usual case) need no look at the caps.
+  const bool at_hand = free_slots_[0] > 0 && (parent->hasChildArray() || free_slots_[1] > 0);
+  if (!at_hand && !canAllocate(1, parent->hasChildArray() ? 0 : 1)) {
     ++refused_;
     return nullptr;
   }

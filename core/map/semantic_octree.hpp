@@ -145,8 +145,16 @@ class SemanticOcTree final : public octomap::OccupancyOcTreeBase<SemanticNode> {
   octomap::AbstractOcTreeNode** makeArray();
   void countSubtree(const SemanticNode* node, std::size_t& nodes, std::size_t& arrays) const;
 
-  std::vector<Chunk> chunks_;             // sorted by base address (free() finds its chunk by bisection)
-  std::vector<std::uint8_t*> partial_[2];  // chunks (by base) that may have free slots, per kind
+  // Chunks in the order they were taken (an index never changes), and the same chunks sorted by
+  // base address (giving a slot back finds its chunk by bisection). Taking a slot goes through the
+  // partial list, which holds indices: no search on the allocation path.
+  struct ChunkRef {
+    std::uint8_t* base;
+    std::uint32_t index;
+  };
+  std::vector<Chunk> chunks_;
+  std::vector<ChunkRef> by_base_;
+  std::vector<std::uint32_t> partial_[2];  // chunks (by index) that may have free slots, per kind
   std::size_t chunk_count_ = 0;
   std::size_t free_slots_[2] = {0, 0};    // free-list plus never-used slots, per kind
   std::size_t empty_chunks_[2] = {0, 0};  // chunks of this kind with no live slot

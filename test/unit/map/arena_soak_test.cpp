@@ -93,5 +93,30 @@ TEST(MapArena, ArenaSmallerThanTheShareDegradesWithoutCrashing) {
   for (void* p : hold) ::operator delete(p);
 }
 
+// Once the map holds a scene, integrating it again is the steady state: no heap call (the tree's
+// pool reuses its slots, the scratch was taken at construction). Single pass and banded passes of
+// the tiled bitset both.
+TEST(MapArena, SteadyStateScanAllocatesNothing) {
+  processArena();
+  std::mt19937 rng(3);
+  const auto scene = boxes();
+  const test::TestScan scan = test::randomScan(scene, true, {0.0, 0.0, 5.0}, 8000, 60.0, rng);
+  for (const double bitset_mib : {4.0, 1.0}) {
+    MapConfig cfg;
+    cfg.resolution_m = 0.5;
+    cfg.memory_mib = 64;
+    cfg.ray_bitset_mib = bitset_mib;
+    SemanticMap map(cfg);
+    for (int i = 0; i < 8; ++i) map.integrateScan(scan.input());  // up to the clamps, pruned
+    const std::uint64_t before = exec::allocationCount();
+    ScanStats st;
+    for (int i = 0; i < 3; ++i) st = map.integrateScan(scan.input());
+    EXPECT_EQ(exec::allocationCount(), before) << "bitset " << bitset_mib << " MiB";
+    EXPECT_EQ(st.status, ScanStatus::kOk) << "dropped " << st.dropped_updates << " splits " << st.splits << " passes " << st.passes;
+    EXPECT_GT(st.free_updates, 0u);
+    if (bitset_mib < 1.0) EXPECT_GT(st.passes, 1u);
+  }
+}
+
 }  // namespace
 }  // namespace gatsbi::map

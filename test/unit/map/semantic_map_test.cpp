@@ -561,6 +561,37 @@ TEST(MapBadInput, ScanBoxLargerThanTheBitsetUsesSeveralPassesOrSorting) {
   EXPECT_EQ(one.counts(), sorted.counts());
 }
 
+TEST(MapBadInput, LongThinBoxUsesTheRowMajorBitset) {
+  // Returns 440 m away along x at 0.1 m: the box is longer than a tiled pass may be (2048 voxels
+  // an axis), so the row-major bitset takes it, in one pass or, with the smallest bitset, in bands;
+  // both give the same map.
+  MapConfig c = config(0.1);
+  c.memory_mib = 128;
+  c.max_range_m = 500;
+  c.batch_updates = 1 << 20;
+  c.ray_bitset_mib = 4;
+  SemanticMap one(c);
+  c.ray_bitset_mib = 0.0625;
+  SemanticMap banded(c);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 13; ++i) {
+    for (int j = 0; j < 13; ++j) pts.emplace_back(440.0f, 0.3f + 0.1f * static_cast<float>(i - 6), 0.3f + 0.1f * static_cast<float>(j - 6));
+  }
+  const ScanStats a = integrate(one, {0.05, 0.3, 0.3}, pts);
+  const ScanStats b = integrate(banded, {0.05, 0.3, 0.3}, pts);
+  EXPECT_EQ(a.status, ScanStatus::kOk);
+  EXPECT_EQ(a.passes, 1u);
+  EXPECT_GT(b.passes, 1u);
+  EXPECT_LE(b.passes, 16u);
+  EXPECT_GT(a.free_updates, 4000u);
+  EXPECT_EQ(a.free_updates, b.free_updates);
+  EXPECT_EQ(a.occupied_updates, b.occupied_updates);
+  EXPECT_EQ(one.counts(), banded.counts());
+  EXPECT_EQ(one.recountLabels(), one.counts());
+  EXPECT_EQ(one.label(*one.indexAt({440.05, 0.35, 0.35})), Label::kObstacle);
+  EXPECT_EQ(one.label(*one.indexAt({200.05, 0.35, 0.35})), Label::kFree);
+}
+
 }  // namespace
 }  // namespace gatsbi::map
 
