@@ -11,7 +11,7 @@ add_library(gatsbi_sitl_world STATIC
   autopilot.cpp
   camera.cpp)
 target_include_directories(gatsbi_sitl_world PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gatsbi_sitl_world PUBLIC Eigen3::Eigen gatsbi_vlp16 gatsbi_mavlink gatsbi_exec PRIVATE assimp::assimp)
+target_link_libraries(gatsbi_sitl_world PUBLIC Eigen3::Eigen gatsbi_vlp16 gatsbi_mavlink gatsbi_exec gatsbi_inspect PRIVATE assimp::assimp)
 
 # Report and benchmark of the world pieces (scene sizes, voxel counts, ray cast and render cost).
 add_executable(gatsbi-sitl-world world_report.cpp)

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/inspect/view.hpp"
+
 namespace gatsbi::sitl {
 namespace {
 
@@ -226,22 +228,20 @@ bool VoxelGrid::positionFree(const Vec3& p, double clearance_m) const {
   return true;
 }
 
+static_assert(static_cast<int>(FaceDir::kNegZ) == static_cast<int>(map::Face::kNegZ) &&
+              static_cast<int>(FaceDir::kPosY) == static_cast<int>(map::Face::kPosY));
+
 bool faceInspectedBy(const VoxelGrid& grid, const VoxelFace& f, const Vec3& p, const Vec3& axis, const ViewParams& view,
                      double* distance_m, double* angle_rad) {
-  const Vec3 c = grid.faceCentre(f);
-  const Vec3 n = faceNormal(f.dir);
-  const Vec3 pc = p - c;
-  const double dist = pc.norm();
-  const double angle = dist > 0 ? std::acos(std::clamp(n.dot(pc) / dist, -1.0, 1.0)) : std::numbers::pi;
-  if (distance_m != nullptr) *distance_m = dist;
-  if (angle_rad != nullptr) *angle_rad = angle;
-  if (dist < view.min_m || dist > view.max_m) return false;
-  if (angle > view.cone_rad) return false;
-  const double an = axis.norm();
-  if (!(an > 0)) return false;
-  const double fov_angle = std::acos(std::clamp(axis.dot(-pc) / (an * dist), -1.0, 1.0));
-  if (fov_angle > view.half_fov_rad) return false;
-  return grid.segmentFree(p, c, &f.voxel);
+  // THE rule (core/inspect/view.hpp), against the ground-truth grid: the planner, the onboard book
+  // and this outside checker share one implementation.
+  const inspect::ViewModel model{view.cone_rad, view.min_m, view.max_m, view.half_fov_rad};
+  const inspect::FaceRef face{{f.voxel.i, f.voxel.j, f.voxel.k}, static_cast<map::Face>(static_cast<std::uint8_t>(f.dir))};
+  const auto occupied = [&grid](const map::VoxelIndex& v) { return grid.occupied(VoxelKey{v.i, v.j, v.k}); };
+  const inspect::ViewCheck chk = inspect::checkFaceView(model, grid.resolution_m(), face, p, axis, occupied);
+  if (distance_m != nullptr) *distance_m = chk.distance_m;
+  if (angle_rad != nullptr) *angle_rad = chk.verdict == inspect::ViewVerdict::kBadInput ? std::numbers::pi : chk.cone_angle_rad;
+  return chk.inspected();
 }
 
 std::vector<std::size_t> facesCoveredByPicture(const VoxelGrid& grid, std::span<const VoxelFace> faces,
