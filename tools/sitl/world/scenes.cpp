@@ -35,9 +35,11 @@ void tree(MeshBuilder& m, const Vec3& base, double height_m, double crown_radius
   m.cone(base + Vec3(0, 0, trunk), base + Vec3(0, 0, height_m), crown_radius_m, 8);
 }
 
-// Trees scattered in a ring region, away from a keep-out box.
+// Trees scattered in a ring region, away from a keep-out box and from the take-off point (no
+// crown within kHomeClearM of it: a vehicle that takes off under a tree is boxed in).
+constexpr double kHomeClearM = 8.0;
 void scatterTrees(MeshBuilder& m, SplitMix64& rng, int count, double x_lo, double x_hi, double y_lo, double y_hi,
-                  const Aabb& keep_out, const std::function<double(double, double)>& ground = nullptr) {
+                  const Aabb& keep_out, const Vec3& home, const std::function<double(double, double)>& ground = nullptr) {
   int placed = 0;
   for (int attempt = 0; attempt < count * 40 && placed < count; ++attempt) {
     const double x = rng.uniform(x_lo, x_hi), y = rng.uniform(y_lo, y_hi);
@@ -45,6 +47,7 @@ void scatterTrees(MeshBuilder& m, SplitMix64& rng, int count, double x_lo, doubl
     if (x + r > keep_out.min_enu_m.x() && x - r < keep_out.max_enu_m.x() && y + r > keep_out.min_enu_m.y() &&
         y - r < keep_out.max_enu_m.y())
       continue;
+    if (std::hypot(x - home.x(), y - home.y()) < kHomeClearM + r) continue;
     const double z = ground ? ground(x, y) - 0.3 : 0.0;
     tree(m, Vec3(x, y, z), h, r);
     ++placed;
@@ -84,8 +87,8 @@ void archBridge(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
   }
   // Abutments.
   for (double s : {-1.0, 1.0}) m.box(Vec3(s * (half + 2.0), 0, deck_top / 2 - 0.4), Vec3(2.0, width / 2 + 0.5, deck_top / 2 - 0.4));
-  scatterTrees(m, rng, 10, -length / 2 - 14, length / 2 + 14, -26, 26, box2(-length / 2 - 4, length / 2 + 4, -9, 9));
   home = Vec3(-length / 2 - 8.0, -12.0, 0.0);
+  scatterTrees(m, rng, 10, -length / 2 - 14, length / 2 + 14, -26, 26, box2(-length / 2 - 4, length / 2 + 4, -9, 9), home);
 }
 
 void coveredBridge(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
@@ -124,8 +127,8 @@ void coveredBridge(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
   // Piers and abutments.
   for (double x : {-length / 6, length / 6}) m.box(Vec3(x, 0, (deck_z - 0.5) / 2), Vec3(0.8, width / 2, (deck_z - 0.5) / 2));
   for (double s : {-1.0, 1.0}) m.box(Vec3(s * (length / 2 + 1.5), 0, (deck_z - 0.5) / 2), Vec3(1.5, width / 2 + 0.8, (deck_z - 0.5) / 2));
-  scatterTrees(m, rng, 9, -length / 2 - 14, length / 2 + 14, -24, 24, box2(-length / 2 - 5, length / 2 + 5, -8, 8));
   home = Vec3(-length / 2 - 9.0, -11.0, 0.0);
+  scatterTrees(m, rng, 9, -length / 2 - 14, length / 2 + 14, -24, 24, box2(-length / 2 - 5, length / 2 + 5, -8, 8), home);
 }
 
 void boxGirderBridge(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
@@ -142,8 +145,8 @@ void boxGirderBridge(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
   }
   for (double s : {-1.0, 1.0})
     m.box(Vec3(s * (length / 2 + 2.0), 0, (bottom + depth) / 2), Vec3(2.0, 4.0, (bottom + depth) / 2));
-  scatterTrees(m, rng, 10, -length / 2 - 14, length / 2 + 14, -26, 26, box2(-length / 2 - 6, length / 2 + 6, -9, 9));
   home = Vec3(-length / 2 - 10.0, -12.0, 0.0);
+  scatterTrees(m, rng, 10, -length / 2 - 14, length / 2 + 14, -26, 26, box2(-length / 2 - 6, length / 2 + 6, -9, 9), home);
 }
 
 void trussBridge(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
@@ -178,8 +181,8 @@ void trussBridge(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
   }
   m.box(Vec3(0, 0, z0 - 0.1), Vec3(length / 2, width / 2 - 0.2, 0.2));
   for (double s : {-1.0, 1.0}) m.box(Vec3(s * (length / 2 + 1.5), 0, (z0 - 0.3) / 2), Vec3(1.5, width / 2 + 1.0, (z0 - 0.3) / 2));
-  scatterTrees(m, rng, 10, -length / 2 - 14, length / 2 + 14, -26, 26, box2(-length / 2 - 5, length / 2 + 5, -9, 9));
   home = Vec3(-length / 2 - 9.0, -12.0, 0.0);
+  scatterTrees(m, rng, 10, -length / 2 - 14, length / 2 + 14, -26, 26, box2(-length / 2 - 5, length / 2 + 5, -9, 9), home);
 }
 
 void steelBridgeHills(MeshBuilder& m, SplitMix64& rng, Vec3& home, double& deck_z_out) {
@@ -213,8 +216,8 @@ void steelBridgeHills(MeshBuilder& m, SplitMix64& rng, Vec3& home, double& deck_
     const double zg = ground(x, 0) - 1.0;
     m.box(Vec3(x, 0, 0.5 * (zg + deck_z - 0.4)), Vec3(1.0, 3.8, 0.5 * (deck_z - 0.4 - zg)));
   }
-  scatterTrees(m, rng, 16, -length / 2 - 35, length / 2 + 35, -35, 35, box2(-length / 2 - 6, length / 2 + 6, -9, 9), ground);
   home = Vec3(0.0, -14.0, ground(0.0, -14.0));
+  scatterTrees(m, rng, 16, -length / 2 - 35, length / 2 + 35, -35, 35, box2(-length / 2 - 6, length / 2 + 6, -9, 9), home, ground);
 }
 
 void silo(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
@@ -233,8 +236,8 @@ void silo(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
   const double tx = 0.5 * (r1 + c2.x() - r2);
   const double tz = 0.5 * (h1 + h2) - 1.0;
   for (double s : {-1.0, 1.0}) m.box(Vec3(tx, s * 0.8, tz / 2), Vec3(0.15, 0.15, tz / 2));
-  scatterTrees(m, rng, 6, -22, 30, -22, 22, box2(-r1 - 6, c2.x() + r2 + 6, -r1 - 6, r1 + 6));
   home = Vec3(-r1 - 10.0, -8.0, 0.0);
+  scatterTrees(m, rng, 6, -22, 30, -22, 22, box2(-r1 - 6, c2.x() + r2 + 6, -r1 - 6, r1 + 6), home);
 }
 
 void chemicalPlant(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
@@ -273,8 +276,8 @@ void chemicalPlant(MeshBuilder& m, SplitMix64& rng, Vec3& home) {
     m.box(Vec3(x, 0, rack_z), Vec3(0.15, 1.75, 0.15));
   }
   for (double x : {-9.0, -3.0}) m.box(Vec3(x, -8.0, 0.4), Vec3(0.3, 1.2, 0.4));  // saddles
-  scatterTrees(m, rng, 8, -34, 30, -26, 26, box2(-25, 21, -14, 16));
   home = Vec3(-26.0, -12.0, 0.0);
+  scatterTrees(m, rng, 8, -34, 30, -26, 26, box2(-25, 21, -14, 16), home);
 }
 
 }  // namespace
