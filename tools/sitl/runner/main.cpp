@@ -630,8 +630,19 @@ int main(int argc, char** argv) {
   // Computation: the onboard planner's per-iteration figures (wall clock), or the baseline's
   // planning before take-off as its single iteration.
   double compute_max_s = baseline_plan_s, compute_total_s = baseline_plan_s;
+  // Of an iteration, only the replanning (map snapshot of V_BN, GTSP build and solve, collision
+  // snapshot, lazy first edge), without the legs planned on request while its tour is flown.
+  double replan_max_s = baseline_plan_s;
   std::uint64_t replan_count = baseline ? 1 : 0;
   if (const auto* pl = topo.planner(); pl != nullptr) {
+    replan_max_s = 0.0;
+    for (const auto& it : pl->iterations()) {
+      double s = 0.0;
+      for (const auto st : {mission::Stage::kGenerate, mission::Stage::kBuild, mission::Stage::kSolve, mission::Stage::kSnapshot,
+                            mission::Stage::kLazy})
+        s += it.stage_s[static_cast<int>(st)];
+      replan_max_s = std::max(replan_max_s, s);
+    }
     compute_max_s = pl->maxIterationComputeS();
     compute_total_s = pl->totalComputeS();
     replan_count = pl->counters().iterations;
@@ -657,6 +668,7 @@ int main(int argc, char** argv) {
     << ", \"inspectable_voxels\": " << counts.inspectable_voxels << ", \"inspected_voxels\": " << inspected_voxels
     << ", \"flight_time_s\": " << num(armed_us * 1e-6, 2) << ", \"flight_distance_m\": " << num(distance_m, 2)
     << ", \"compute_s_max_iteration\": " << num(compute_max_s, 6) << ", \"compute_s_total\": " << num(compute_total_s, 3)
+    << ", \"compute_s_max_replan\": " << num(replan_max_s, 6)
     << ", \"replans\": " << replan_count << ", \"oracle_distance_m\": " << num(oracle_distance_m, 2)
     << ", \"log_sha256\": \"" << sha << "\""
     << ", \"planner\": " << jsonString(planner) << ", \"seed\": " << seed << ", \"inspected_pct\": " << num(inspected_pct, 2)
