@@ -54,6 +54,53 @@ double clampSetting(double value, double lo, double hi, double fallback, const c
 
 std::uint64_t blockVoxels(unsigned depth) { return 1ull << (3u * (kTreeDepth - depth)); }
 
+// The walk of one ray over integer voxel indices (Amanatides–Woo), shared by both tracers. The
+// direction is normalised in float from float end points and voxel borders sit at centre ± r/2,
+// as OctoMap's computeRayKeys does: both then take the same steps in near-ties. The number of
+// steps is fixed by the end voxel and a used-up axis is never taken again, so the walk ends in the
+// end voxel after |di|+|dj|+|dk| steps whatever the rounding: it cannot run away.
+struct RayWalk {
+  float lf = 0.0f;  // ray length (float, as OctoMap)
+  double tmax[3], tdelta[3];
+  std::int32_t rem[3], step[3];
+  std::int64_t n = 0;  // steps in all
+};
+
+inline bool startRayWalk(const float end[3], const std::int32_t ev[3], const std::int32_t ov[3], const double o[3],
+                         const float of[3], double r, RayWalk& w) {
+  const float df[3] = {end[0] - of[0], end[1] - of[1], end[2] - of[2]};
+  w.lf = static_cast<float>(std::sqrt(static_cast<double>(df[0] * df[0] + df[1] * df[1] + df[2] * df[2])));
+  if (!(w.lf > 0.0f)) return false;
+  w.n = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double dir = static_cast<double>(df[a] / w.lf);
+    const std::int32_t diff = ev[a] - ov[a];
+    w.rem[a] = diff >= 0 ? diff : -diff;
+    w.step[a] = diff > 0 ? 1 : -1;
+    w.n += w.rem[a];
+    if (w.rem[a] == 0 || dir == 0.0) {
+      w.tmax[a] = kInf;
+      w.tdelta[a] = kInf;
+    } else {
+      const double border = (ov[a] + 0.5) * r + static_cast<double>(static_cast<float>((diff > 0 ? 0.5 : -0.5) * r));
+      w.tmax[a] = (border - o[a]) / dir;
+      w.tdelta[a] = r / std::fabs(dir);
+    }
+  }
+  // Exact geometry never gives a zero direction with a non-zero step count; guard anyway.
+  for (int a = 0; a < 3; ++a) {
+    if (w.rem[a] > 0 && w.tmax[a] == kInf) w.tmax[a] = 0.0;
+  }
+  return true;
+}
+
+// Whether the ray's index box (origin and end voxels) meets the box [lo, hi].
+inline bool rayMeetsBox(const std::int32_t ov[3], const std::int32_t ev[3], const std::int32_t lo[3], const std::int32_t hi[3]) {
+  for (int a = 0; a < 3; ++a)
+    if (std::max(ov[a], ev[a]) < lo[a] || std::min(ov[a], ev[a]) > hi[a]) return false;
+  return true;
+}
+
 }  // namespace
 
 std::uint64_t LabelCounts::of(Label l) const {
@@ -548,41 +595,16 @@ void SemanticMap::traceRaysTiled(const Eigen::Vector3d& origin, std::size_t ray_
     const Ray& ray = rays_[ri];
     std::int32_t ev[3];
     unpackKey(endpoints_[ri], ev);
-    if (clip) {
-      bool overlaps = true;
-      for (int a = 0; a < 3; ++a) overlaps = overlaps && std::max(ov[a], ev[a]) >= sub.lo[a] && std::min(ov[a], ev[a]) <= sub.hi[a];
-      if (!overlaps) continue;
-    }
-    // Direction normalised in float from float end points, and voxel borders as centre ± r/2,
-    // as OctoMap's computeRayKeys does: both then take the same steps in near-ties.
-    float df[3] = {ray.end[0] - of[0], ray.end[1] - of[1], ray.end[2] - of[2]};
-    const float lf = static_cast<float>(std::sqrt(static_cast<double>(df[0] * df[0] + df[1] * df[1] + df[2] * df[2])));
-    if (!(lf > 0.0f)) continue;
-    double dir[3];
-    for (int a = 0; a < 3; ++a) dir[a] = static_cast<double>(df[a] / lf);
+    if (clip && !rayMeetsBox(ov, ev, sub.lo, sub.hi)) continue;
+    RayWalk w;
+    if (!startRayWalk(ray.end, ev, ov, o, of, r, w)) continue;
+    const float lf = w.lf;
     const double length = lf;
-    // Amanatides–Woo over integer voxel indices, exactly as traceRaysInBox (fixed step count, an
-    // exhausted axis is never taken again, OctoMap's early stop in the last voxels).
-    double tmax[3], tdelta[3];
-    std::int32_t rem[3], step[3];
-    std::int64_t n = 0;
-    for (int a = 0; a < 3; ++a) {
-      const std::int32_t diff = ev[a] - ov[a];
-      rem[a] = diff >= 0 ? diff : -diff;
-      step[a] = diff > 0 ? 1 : -1;
-      n += rem[a];
-      if (rem[a] == 0 || dir[a] == 0.0) {
-        tmax[a] = kInf;
-        tdelta[a] = kInf;
-      } else {
-        const double border = (ov[a] + 0.5) * r + static_cast<double>(static_cast<float>((diff > 0 ? 0.5 : -0.5) * r));
-        tmax[a] = (border - o[a]) / dir[a];
-        tdelta[a] = r / std::fabs(dir[a]);
-      }
-    }
-    for (int a = 0; a < 3; ++a) {
-      if (rem[a] > 0 && tmax[a] == kInf) tmax[a] = 0.0;
-    }
+    double(&tmax)[3] = w.tmax;
+    const double(&tdelta)[3] = w.tdelta;
+    std::int32_t(&rem)[3] = w.rem;
+    const std::int32_t(&step)[3] = w.step;
+    std::int64_t& n = w.n;
     if (!clip) {
       // Each axis walks a pointer through its offset table, always forwards (a negative step
       // reads the reversed table), and is exhausted when the pointer reaches its end: few enough
@@ -805,43 +827,16 @@ void SemanticMap::traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_
     std::int32_t ev[3];
     bool ok = axisIndex(e[0], inv_res_, ev[0]) && axisIndex(e[1], inv_res_, ev[1]) && axisIndex(e[2], inv_res_, ev[2]);
     if (!ok) continue;
-    if (clip) {
-      bool overlaps = true;
-      for (int a = 0; a < 3; ++a) overlaps = overlaps && std::max(ov[a], ev[a]) >= sub.lo[a] && std::min(ov[a], ev[a]) <= sub.hi[a];
-      if (!overlaps) continue;
-    }
-    // Direction normalised in float from float end points, and voxel borders as centre ± r/2,
-    // as OctoMap's computeRayKeys does: both then take the same steps in near-ties.
-    float df[3] = {ray.end[0] - of[0], ray.end[1] - of[1], ray.end[2] - of[2]};
-    const float lf = static_cast<float>(std::sqrt(static_cast<double>(df[0] * df[0] + df[1] * df[1] + df[2] * df[2])));
-    if (!(lf > 0.0f)) continue;
-    double dir[3];
-    for (int a = 0; a < 3; ++a) dir[a] = static_cast<double>(df[a] / lf);
+    if (clip && !rayMeetsBox(ov, ev, sub.lo, sub.hi)) continue;
+    RayWalk w;
+    if (!startRayWalk(ray.end, ev, ov, o, of, r, w)) continue;
+    const float lf = w.lf;
     const double length = lf;
-    // Amanatides–Woo over integer voxel indices. The number of steps is fixed by the end voxel,
-    // and an axis whose steps are used up is never taken again: the walk ends in the end voxel
-    // after |Δi|+|Δj|+|Δk| steps whatever the rounding, so it cannot run away.
-    double tmax[3], tdelta[3];
-    std::int32_t rem[3], step[3];
-    std::int64_t n = 0;
-    for (int a = 0; a < 3; ++a) {
-      const std::int32_t diff = ev[a] - ov[a];
-      rem[a] = diff >= 0 ? diff : -diff;
-      step[a] = diff > 0 ? 1 : -1;
-      n += rem[a];
-      if (rem[a] == 0 || dir[a] == 0.0) {
-        tmax[a] = kInf;
-        tdelta[a] = kInf;
-      } else {
-        const double border = (ov[a] + 0.5) * r + static_cast<double>(static_cast<float>((diff > 0 ? 0.5 : -0.5) * r));
-        tmax[a] = (border - o[a]) / dir[a];
-        tdelta[a] = r / std::fabs(dir[a]);
-      }
-    }
-    // Exact geometry never gives a zero direction with a non-zero step count; guard anyway.
-    for (int a = 0; a < 3; ++a) {
-      if (rem[a] > 0 && tmax[a] == kInf) tmax[a] = 0.0;
-    }
+    double(&tmax)[3] = w.tmax;
+    const double(&tdelta)[3] = w.tdelta;
+    std::int32_t(&rem)[3] = w.rem;
+    const std::int32_t(&step)[3] = w.step;
+    std::int64_t& n = w.n;
     if (!clip) {
       std::int64_t lin = (ov[0] - sub.lo[0]) + stride[1] * (ov[1] - sub.lo[1]) + stride[2] * (ov[2] - sub.lo[2]);
       const std::int64_t s0 = step[0] * stride[0], s1 = step[1] * stride[1], s2 = step[2] * stride[2];
