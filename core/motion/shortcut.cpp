@@ -95,41 +95,48 @@ bool PathShortener::randomShortcut(Waypoints& path) {
   return true;
 }
 
+PathShortener::Pull PathShortener::pullTowardsChord(const Vec3& a, const Vec3& v, const Vec3& b, int bisections) {
+  Pull r;
+  r.point = v;
+  const Vec3 ab = b - a;
+  const double l2 = squaredNorm(ab);
+  const double t = l2 > 0.0 ? std::clamp(dot(v - a, ab) / l2, 0.0, 1.0) : 0.0;
+  const Vec3 m = a + ab * t;
+  if (distance(v, m) < kGainM) return r;
+  r.tried = true;
+  // The largest step towards the chord that keeps both edges free: the full step first, then
+  // bisection (the vertex ends up against the inflated obstacle that holds the corner).
+  if (check(a, m) && check(m, b)) {
+    r.point = m;
+    r.full = true;
+    return r;
+  }
+  double lo = 0.0, hi = 1.0;
+  for (int it = 0; it < bisections && !stop(); ++it) {
+    const double mid = 0.5 * (lo + hi);
+    const Vec3 c = lerp(v, m, mid);
+    if (check(a, c) && check(c, b)) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  if (lo > 0.0) r.point = lerp(v, m, lo);
+  return r;
+}
+
 bool PathShortener::pullVertices(Waypoints& path) {
   constexpr int kBisections = 5;
   bool gained = false;
   for (std::int32_t i = 1; i + 1 < path.size(); ++i) {
     if (stop()) return gained;
     const Vec3 a = path[i - 1], v = path[i], b = path[i + 1];
-    const Vec3 ab = b - a;
-    const double l2 = squaredNorm(ab);
-    const double t = l2 > 0.0 ? std::clamp(dot(v - a, ab) / l2, 0.0, 1.0) : 0.0;
-    const Vec3 m = a + ab * t;
-    if (distance(v, m) < kGainM) continue;
-    const double old_len = distance(a, v) + distance(v, b);
-    // The largest step towards the chord that keeps both edges free: the full step first, then
-    // bisection (the vertex ends up against the inflated obstacle that holds the corner).
-    if (check(a, m) && check(m, b)) {
-      path[i] = m;
+    const Pull p = pullTowardsChord(a, v, b, kBisections);
+    if (!p.tried) continue;
+    // The full step always goes; a partial one only when it gains.
+    if (p.full || distance(a, p.point) + distance(p.point, b) < distance(a, v) + distance(v, b) - kGainM) {
+      path[i] = p.point;
       gained = true;
-      continue;
-    }
-    double lo = 0.0, hi = 1.0;
-    for (int it = 0; it < kBisections && !stop(); ++it) {
-      const double mid = 0.5 * (lo + hi);
-      const Vec3 c = lerp(v, m, mid);
-      if (check(a, c) && check(c, b)) {
-        lo = mid;
-      } else {
-        hi = mid;
-      }
-    }
-    if (lo > 0.0) {
-      const Vec3 c = lerp(v, m, lo);
-      if (distance(a, c) + distance(c, b) < old_len - kGainM) {
-        path[i] = c;
-        gained = true;
-      }
     }
   }
   return gained;
@@ -195,31 +202,12 @@ double PathShortener::tightenPass(Waypoints& path) {
     if (stop()) return gain;
     dirty_[u] = 0;
     const Vec3 a = path[i - 1], v = path[i], b = path[i + 1];
-    const Vec3 ab = b - a;
-    const double l2 = squaredNorm(ab);
-    const double t = l2 > 0.0 ? std::clamp(dot(v - a, ab) / l2, 0.0, 1.0) : 0.0;
-    const Vec3 m = a + ab * t;
-    if (distance(v, m) < kGainM) continue;
+    const Pull p = pullTowardsChord(a, v, b, kBisections);
+    if (!p.tried) continue;
     const double old_len = distance(a, v) + distance(v, b);
-    Vec3 best = v;
-    if (check(a, m) && check(m, b)) {
-      best = m;
-    } else {
-      double lo = 0.0, hi = 1.0;
-      for (int it = 0; it < kBisections && !stop(); ++it) {
-        const double mid = 0.5 * (lo + hi);
-        const Vec3 c = lerp(v, m, mid);
-        if (check(a, c) && check(c, b)) {
-          lo = mid;
-        } else {
-          hi = mid;
-        }
-      }
-      if (lo > 0.0) best = lerp(v, m, lo);
-    }
-    const double new_len = distance(a, best) + distance(best, b);
+    const double new_len = distance(a, p.point) + distance(p.point, b);
     if (new_len < old_len - kGainM) {
-      path[i] = best;
+      path[i] = p.point;
       gain += old_len - new_len;
       dirty_[u - 1] = 1;
       dirty_[u + 1] = 1;

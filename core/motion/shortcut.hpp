@@ -64,6 +64,13 @@ class PathShortener {
   bool stop() const;
   void reduceVertices(Waypoints& path);
   bool randomShortcut(Waypoints& path);
+  // Vertex v moved towards the chord of its neighbours a, b as far as both edges stay free.
+  struct Pull {
+    Vec3 point;          // where it may go (v when nowhere)
+    bool tried = false;  // the chord was far enough to try
+    bool full = false;   // the whole step to the chord was free
+  };
+  Pull pullTowardsChord(const Vec3& a, const Vec3& v, const Vec3& b, int bisections);
   bool pullVertices(Waypoints& path);
   void pullUntilStill(Waypoints& path);
   void refineCorners(Waypoints& path);
