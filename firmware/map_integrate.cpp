@@ -70,70 +70,60 @@ std::size_t bracket(const TL& tl, double t) {
   }
   return lo;
 }
+
+// A timeline's value at t: held before the first sample, extrapolated past the last (ahead: time
+// past it, prev / last: the last two samples, or prev == last with one), interpolated between
+// the bracketing pair; false more than max_us outside the samples.
+template <class TL, class T, class Extrapolate, class Interpolate>
+bool sampleAt(const TL& tl, double t, double max_us, T& out, Extrapolate&& extrapolate, Interpolate&& interpolate) {
+  if (tl.count == 0) return false;
+  const auto& first = tl.at(0);
+  const auto& last = tl.at(tl.count - 1);
+  if (t <= static_cast<double>(first.t_us)) {
+    if (static_cast<double>(first.t_us) - t > max_us) return false;
+    out = first.value;
+    return true;
+  }
+  if (t >= static_cast<double>(last.t_us)) {
+    const double ahead = t - static_cast<double>(last.t_us);
+    if (ahead > max_us) return false;
+    out = last.value;
+    if (tl.count >= 2) {
+      const auto& prev = tl.at(tl.count - 2);
+      const double dt = static_cast<double>(last.t_us - prev.t_us);
+      if (dt > 0) out = extrapolate(prev.value, last.value, ahead / dt);
+    }
+    return true;
+  }
+  const std::size_t lo = bracket(tl, t);
+  const auto& a = tl.at(lo);
+  const auto& b = tl.at(lo + 1);
+  const double span = static_cast<double>(b.t_us - a.t_us);
+  out = interpolate(a.value, b.value, span > 0 ? (t - static_cast<double>(a.t_us)) / span : 0.0);
+  return true;
+}
 }  // namespace
 
 bool PoseHistory::positionAt(const Timeline<Eigen::Vector3d>& tl, double t, Eigen::Vector3d& out) {
-  if (tl.count == 0) return false;
-  const auto& first = tl.at(0);
-  const auto& last = tl.at(tl.count - 1);
-  if (t <= static_cast<double>(first.t_us)) {
-    if (static_cast<double>(first.t_us) - t > kMaxExtrapolationUs) return false;
-    out = first.value;
-    return true;
-  }
-  if (t >= static_cast<double>(last.t_us)) {
-    const double ahead = t - static_cast<double>(last.t_us);
-    if (ahead > kMaxExtrapolationUs) return false;
-    out = last.value;
-    if (tl.count >= 2) {  // constant velocity from the last two samples
-      const auto& prev = tl.at(tl.count - 2);
-      const double dt = static_cast<double>(last.t_us - prev.t_us);
-      if (dt > 0) out += (last.value - prev.value) * (ahead / dt);
-    }
-    return true;
-  }
-  const std::size_t lo = bracket(tl, t);
-  const auto& a = tl.at(lo);
-  const auto& b = tl.at(lo + 1);
-  const double span = static_cast<double>(b.t_us - a.t_us);
-  const double f = span > 0 ? (t - static_cast<double>(a.t_us)) / span : 0.0;
-  out = a.value + (b.value - a.value) * f;
-  return true;
+  // Constant velocity past the last sample; linear in between.
+  const auto line = [](const Eigen::Vector3d& p, const Eigen::Vector3d& q, double f) -> Eigen::Vector3d { return p + (q - p) * f; };
+  return sampleAt(tl, t, kMaxExtrapolationUs, out, [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q, double k) {
+    return Eigen::Vector3d(q + (q - p) * k);
+  }, line);
 }
 
 bool PoseHistory::attitudeAt(const Timeline<Eigen::Quaterniond>& tl, double t, Eigen::Quaterniond& out) {
-  if (tl.count == 0) return false;
-  const auto& first = tl.at(0);
-  const auto& last = tl.at(tl.count - 1);
-  if (t <= static_cast<double>(first.t_us)) {
-    if (static_cast<double>(first.t_us) - t > kMaxExtrapolationUs) return false;
-    out = first.value;
-    return true;
-  }
-  if (t >= static_cast<double>(last.t_us)) {
-    const double ahead = t - static_cast<double>(last.t_us);
-    if (ahead > kMaxExtrapolationUs) return false;
-    out = last.value;
-    if (tl.count >= 2) {  // constant angular rate from the last two samples
-      const auto& prev = tl.at(tl.count - 2);
-      const double dt = static_cast<double>(last.t_us - prev.t_us);
-      if (dt > 0) {
-        // World-frame increment prev → last, the short way round, scaled by ahead / dt.
-        Eigen::Quaterniond delta = last.value * prev.value.conjugate();
-        if (delta.w() < 0) delta.coeffs() = -delta.coeffs();
-        const Eigen::AngleAxisd step(delta.normalized());
-        out = (Eigen::Quaterniond(Eigen::AngleAxisd(step.angle() * (ahead / dt), step.axis())) * last.value).normalized();
-      }
-    }
-    return true;
-  }
-  const std::size_t lo = bracket(tl, t);
-  const auto& a = tl.at(lo);
-  const auto& b = tl.at(lo + 1);
-  const double span = static_cast<double>(b.t_us - a.t_us);
-  const double f = span > 0 ? (t - static_cast<double>(a.t_us)) / span : 0.0;
-  out = a.value.slerp(f, b.value);  // Eigen's slerp takes the short way round
-  return true;
+  const auto extrapolate = [](const Eigen::Quaterniond& prev, const Eigen::Quaterniond& last, double k) {
+    // Constant angular rate: the world-frame increment prev -> last, the short way round, scaled.
+    Eigen::Quaterniond delta = last * prev.conjugate();
+    if (delta.w() < 0) delta.coeffs() = -delta.coeffs();
+    const Eigen::AngleAxisd step(delta.normalized());
+    return Eigen::Quaterniond((Eigen::Quaterniond(Eigen::AngleAxisd(step.angle() * k, step.axis())) * last).normalized());
+  };
+  const auto slerp = [](const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double f) {
+    return Eigen::Quaterniond(a.slerp(f, b));  // Eigen's slerp takes the short way round
+  };
+  return sampleAt(tl, t, kMaxExtrapolationUs, out, extrapolate, slerp);
 }
 
 bool PoseHistory::sensorPoseAt(double sensor_time_us, vlp16::RigidTransform& sensor_to_world) const {
