@@ -7,6 +7,13 @@
 
 #include "core/map/morton.hpp"
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define GATSBI_MAP_SIMD_WALK 1
+#include <immintrin.h>
+#else
+#define GATSBI_MAP_SIMD_WALK 0
+#endif
+
 namespace gatsbi::map {
 namespace {
 
@@ -101,6 +108,304 @@ inline bool rayMeetsBox(const std::int32_t ov[3], const std::int32_t ev[3], cons
   return true;
 }
 
+// A ray ready for the walk over the tiled bitset: per axis a pointer into its offset table, the
+// table's end for this ray, the next border crossing and the distance between crossings.
+struct TiledRay {
+  const std::uint32_t* q[3];
+  const std::uint32_t* e[3];
+  double t[3], d[3];
+  std::int64_t n;
+  double length;
+  std::int32_t step[3];
+};
+
+// The walk of one ray from where w stands: n steps, the last kTailSteps with OctoMap's early stop.
+// Few enough live values to stay in registers.
+inline void walkTiled(const TiledRay& w, std::uint64_t* bits) {
+  const std::uint32_t *q0 = w.q[0], *q1 = w.q[1], *q2 = w.q[2];
+  const std::uint32_t *const e0 = w.e[0], *const e1 = w.e[1], *const e2 = w.e[2];
+  double t0 = w.t[0], t1 = w.t[1], t2 = w.t[2];
+  const double d0 = w.d[0], d1 = w.d[1], d2 = w.d[2];
+  const double length = w.length;
+  std::int64_t n = w.n;
+  std::uint32_t b0 = *q0, b1 = *q1, b2 = *q2;
+  for (; n > kTailSteps; --n) {
+    const std::uint32_t bit = b0 + b1 + b2;
+    bits[bit >> 6] |= 1ull << (bit & 63);
+    if (t0 < t1) {
+      if (t0 < t2) {
+        t0 = (++q0 == e0) ? kInf : t0 + d0;
+        b0 = *q0;
+      } else {
+        t2 = (++q2 == e2) ? kInf : t2 + d2;
+        b2 = *q2;
+      }
+    } else if (t1 < t2) {
+      t1 = (++q1 == e1) ? kInf : t1 + d1;
+      b1 = *q1;
+    } else {
+      t2 = (++q2 == e2) ? kInf : t2 + d2;
+      b2 = *q2;
+    }
+  }
+  for (; n > 0; --n) {
+    const std::uint32_t bit = *q0 + *q1 + *q2;
+    bits[bit >> 6] |= 1ull << (bit & 63);
+    if (t0 < t1) {
+      if (t0 < t2) {
+        t0 = (++q0 == e0) ? kInf : t0 + d0;
+      } else {
+        t2 = (++q2 == e2) ? kInf : t2 + d2;
+      }
+    } else if (t1 < t2) {
+      t1 = (++q1 == e1) ? kInf : t1 + d1;
+    } else {
+      t2 = (++q2 == e2) ? kInf : t2 + d2;
+    }
+    // OctoMap also stops, without freeing it, in a voxel the ray leaves only after its (float)
+    // length: the end point sits within rounding of a border. That can only happen at the end.
+    if (n > 1 && std::min(t0, std::min(t1, t2)) > length) break;
+  }
+}
+
+#if GATSBI_MAP_SIMD_WALK
+bool simdWalkAvailable() {
+  static const bool available = __builtin_cpu_supports("avx512f");
+  return available;
+}
+
+// GCC's AVX-512 headers start some intrinsics from _mm*_undefined_*(), which its own
+// -W(maybe-)uninitialized then reports at every use.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+// What the set-up of a tiled walk's rays shares within a pass (see startRayWalk).
+struct RaySetUp {
+  std::int64_t ov[3];
+  float of[3];
+  double r;
+  double from_border[2][3];          // voxel border minus origin, for negative [0] / positive [1] steps
+  const std::uint32_t* table[2][3];  // the offset table's start at the origin, same order
+};
+
+// startRayWalk and the table pointers for eight rays at once (rays: their floats, four to a ray,
+// the end first; keys: their packed end keys). The same float and double operations in the same
+// order, so the same results; returns the lanes startRayWalk would accept.
+__attribute__((target("avx512f"))) unsigned setUpRays8(const RaySetUp& c, const float* rays, const std::uint64_t* keys, TiledRay out[8]) {
+  const __m512 lo = _mm512_loadu_ps(rays), hi = _mm512_loadu_ps(rays + 16);
+  __m512d dir[3];
+  __m512i diff[3];
+  const __m512i k = _mm512_loadu_si512(keys);
+  // df = end - origin (float); the squared length summed left to right in float, its square root
+  // in double, rounded to float.
+  __m256 df[3];
+  for (int a = 0; a < 3; ++a) {
+    const __m512i idx = _mm512_setr_epi32(a, 4 + a, 8 + a, 12 + a, 16 + a, 20 + a, 24 + a, 28 + a, 0, 0, 0, 0, 0, 0, 0, 0);
+    df[a] = _mm256_sub_ps(_mm512_castps512_ps256(_mm512_permutex2var_ps(lo, idx, hi)), _mm256_set1_ps(c.of[a]));
+  }
+  const __m256 sq = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(df[0], df[0]), _mm256_mul_ps(df[1], df[1])), _mm256_mul_ps(df[2], df[2]));
+  const __m256 lf = _mm512_cvtpd_ps(_mm512_sqrt_pd(_mm512_cvtps_pd(sq)));
+  const __m512d lfd = _mm512_cvtps_pd(lf);
+  const __mmask8 valid = _mm512_cmp_pd_mask(lfd, _mm512_setzero_pd(), _CMP_GT_OQ);
+  __m512i n = _mm512_setzero_si512();
+  __m512d tmax[3], tdelta[3];
+  __mmask8 pos[3];
+  __m512i rem[3];
+  const __m512d inf = _mm512_set1_pd(kInf), r = _mm512_set1_pd(c.r);
+  for (int a = 0; a < 3; ++a) {
+    dir[a] = _mm512_cvtps_pd(_mm256_div_ps(df[a], lf));
+    const __m512i ev = _mm512_sub_epi64(_mm512_and_si512(_mm512_srli_epi64(k, 16 * a), _mm512_set1_epi64(0xFFFF)), _mm512_set1_epi64(kKeyOffset));
+    diff[a] = _mm512_sub_epi64(ev, _mm512_set1_epi64(c.ov[a]));
+    pos[a] = _mm512_cmpgt_epi64_mask(diff[a], _mm512_setzero_si512());
+    rem[a] = _mm512_abs_epi64(diff[a]);
+    n = _mm512_add_epi64(n, rem[a]);
+    const __mmask8 none = static_cast<__mmask8>(_mm512_cmpeq_epi64_mask(rem[a], _mm512_setzero_si512()) |
+                                                _mm512_cmp_pd_mask(dir[a], _mm512_setzero_pd(), _CMP_EQ_OQ));
+    const __m512d from_border = _mm512_mask_blend_pd(pos[a], _mm512_set1_pd(c.from_border[0][a]), _mm512_set1_pd(c.from_border[1][a]));
+    tmax[a] = _mm512_mask_mov_pd(_mm512_div_pd(from_border, dir[a]), none, inf);
+    tdelta[a] = _mm512_mask_mov_pd(_mm512_div_pd(r, _mm512_abs_pd(dir[a])), none, inf);
+    // Exact geometry never gives a zero direction with a non-zero step count; guard anyway.
+    const __mmask8 guard = static_cast<__mmask8>(_mm512_cmpneq_epi64_mask(rem[a], _mm512_setzero_si512()) & _mm512_cmp_pd_mask(tmax[a], inf, _CMP_EQ_OQ));
+    tmax[a] = _mm512_mask_mov_pd(tmax[a], guard, _mm512_setzero_pd());
+  }
+  alignas(64) double tb[3][8], db[3][8], lb[8];
+  alignas(64) std::int64_t rb[3][8], nb[8];
+  for (int a = 0; a < 3; ++a) {
+    _mm512_store_pd(tb[a], tmax[a]);
+    _mm512_store_pd(db[a], tdelta[a]);
+    _mm512_store_si512(reinterpret_cast<__m512i*>(rb[a]), rem[a]);
+  }
+  _mm512_store_pd(lb, lfd);
+  _mm512_store_si512(reinterpret_cast<__m512i*>(nb), n);
+  for (unsigned i = 0; i < 8; ++i) {
+    TiledRay& w = out[i];
+    for (int a = 0; a < 3; ++a) {
+      const bool p = (pos[a] >> i) & 1u;
+      w.q[a] = c.table[p ? 1 : 0][a];
+      w.e[a] = w.q[a] + rb[a][i];
+      w.t[a] = tb[a][i];
+      w.d[a] = db[a][i];
+      w.step[a] = p ? 1 : -1;
+    }
+    w.n = nb[i];
+    w.length = lb[i];
+  }
+  return valid;
+}
+
+// Eight rays walked in lockstep, one per 64-bit lane of AVX-512 registers. The scalar walk's step
+// choice depends on the data and mispredicts about every other step; here it is made for all lanes
+// at once with mask registers: the same comparisons on the same doubles, the same additions in the
+// same order, so each lane takes exactly the steps walkTiled takes. A lane's bit offset is kept as
+// the three per-axis in-tile Morton parts (stepped by dilated increment / decrement) plus the sum of
+// the tile parts (moved by a tile when an axis part wraps), equal to the tables' sum. The last
+// kTailSteps steps carry OctoMap's early stop as walkTiled's tail loop does; a finished lane takes
+// the next ray. Short rays and the last few rays are walked by walkTiled alone. The bits are set
+// one lane at a time (two lanes may share a word).
+template <class Next>
+__attribute__((target("avx512f"))) void walkTiledLockstep(Next& next, std::uint64_t* bits, const std::int64_t tile_bits[3]) {
+  constexpr std::int64_t kMinLaneSteps = 8;  // shorter rays are not worth a lane
+  constexpr std::int64_t kTileMask = (std::int64_t{1} << kTileBitsShift) - 1;
+  const auto nextLong = [&](TiledRay& w) {
+    while (next(w)) {
+      if (w.n >= kMinLaneSteps) return true;
+      walkTiled(w, bits);
+    }
+    return false;
+  };
+  TiledRay lane[8];
+  unsigned filled = 0;
+  while (filled < 8 && nextLong(lane[filled])) ++filled;
+  if (filled < 8) {
+    for (unsigned i = 0; i < filled; ++i) walkTiled(lane[i], bits);
+    return;
+  }
+  const __m512d inf = _mm512_set1_pd(kInf);
+  const __m512i one = _mm512_set1_epi64(1), zero = _mm512_setzero_si512(), tail = _mm512_set1_epi64(kTailSteps);
+  const __m512i M0 = _mm512_set1_epi64(0x249), M1 = _mm512_set1_epi64(0x249 << 1), M2 = _mm512_set1_epi64(0x249 << 2);
+  __m512d T0 = inf, T1 = inf, T2 = inf, D0 = inf, D1 = inf, D2 = inf, LEN = inf;
+  __m512i R0 = zero, R1 = zero, R2 = zero, S0 = zero, S1 = zero, S2 = zero, TILE = zero, N = zero;
+  __m512i OM0 = zero, OM1 = zero, OM2 = zero, DU0 = zero, DU1 = zero, DU2 = zero, W0 = zero, W1 = zero, W2 = zero, DT0 = zero, DT1 = zero,
+          DT2 = zero;
+  // Puts lane[i]'s ray into lane i.
+#define GATSBI_LANE_AXIS(a)                                                                                      \
+  {                                                                                                              \
+    const std::int64_t b = *w.q[a];                                                                              \
+    const std::int64_t mk = std::int64_t{0x249} << (a), u = std::int64_t{1} << (a);                              \
+    const bool neg = w.step[a] < 0;                                                                              \
+    tile += b & ~kTileMask;                                                                                      \
+    T##a = _mm512_mask_mov_pd(T##a, k, _mm512_set1_pd(w.t[a]));                                                 \
+    D##a = _mm512_mask_mov_pd(D##a, k, _mm512_set1_pd(w.d[a]));                                                 \
+    R##a = _mm512_mask_mov_epi64(R##a, k, _mm512_set1_epi64(w.e[a] - w.q[a]));                                  \
+    S##a = _mm512_mask_mov_epi64(S##a, k, _mm512_set1_epi64(b & kTileMask));                                    \
+    OM##a = _mm512_mask_mov_epi64(OM##a, k, _mm512_set1_epi64(neg ? 0 : ~mk));                                  \
+    DU##a = _mm512_mask_mov_epi64(DU##a, k, _mm512_set1_epi64(neg ? -u : u));                                   \
+    W##a = _mm512_mask_mov_epi64(W##a, k, _mm512_set1_epi64(neg ? mk : 0));                                     \
+    DT##a = _mm512_mask_mov_epi64(DT##a, k, _mm512_set1_epi64(neg ? -tile_bits[a] : tile_bits[a]));             \
+  }
+#define GATSBI_LANE_LOAD(i)                                                 \
+  {                                                                         \
+    const __mmask8 k = static_cast<__mmask8>(1u << (i));                    \
+    const TiledRay& w = lane[i];                                            \
+    std::int64_t tile = 0;                                                  \
+    GATSBI_LANE_AXIS(0)                                                     \
+    GATSBI_LANE_AXIS(1)                                                     \
+    GATSBI_LANE_AXIS(2)                                                     \
+    TILE = _mm512_mask_mov_epi64(TILE, k, _mm512_set1_epi64(tile));         \
+    N = _mm512_mask_mov_epi64(N, k, _mm512_set1_epi64(w.n));                \
+    LEN = _mm512_mask_mov_pd(LEN, k, _mm512_set1_pd(w.length));             \
+  }
+  // One step of every lane along the axis its comparisons chose (mask s): the time and the
+  // remaining count advance, an exhausted axis's time becomes infinite, and the in-tile part
+  // steps by a dilated increment (or decrement), moving the tile part when it wraps.
+#define GATSBI_LANE_STEP(a, s)                                                                                   \
+  T##a = _mm512_mask_add_pd(T##a, s, T##a, D##a);                                                               \
+  R##a = _mm512_mask_sub_epi64(R##a, s, R##a, one);                                                             \
+  T##a = _mm512_mask_mov_pd(T##a, _mm512_mask_cmpeq_epi64_mask(s, R##a, zero), inf);                            \
+  S##a = _mm512_mask_and_epi64(S##a, s, _mm512_add_epi64(_mm512_or_epi64(S##a, OM##a), DU##a), M##a);           \
+  TILE = _mm512_mask_add_epi64(TILE, _mm512_mask_cmpeq_epi64_mask(s, S##a, W##a), TILE, DT##a);
+  for (unsigned i = 0; i < 8; ++i) GATSBI_LANE_LOAD(i)
+  for (;;) {
+    {
+      // The lanes' bits, moved to general registers directly: a vector store read back as eight
+      // words does not forward from the store buffer and stalls.
+      const __m512i bit = _mm512_add_epi64(TILE, _mm512_or_epi64(_mm512_or_epi64(S0, S1), S2));
+      const auto set = [bits](std::uint64_t b) { bits[b >> 6] |= 1ull << (b & 63); };
+      const __m128i x0 = _mm512_castsi512_si128(bit), x1 = _mm512_extracti32x4_epi32(bit, 1), x2 = _mm512_extracti32x4_epi32(bit, 2),
+                    x3 = _mm512_extracti32x4_epi32(bit, 3);
+      set(static_cast<std::uint64_t>(_mm_cvtsi128_si64(x0)));
+      set(static_cast<std::uint64_t>(_mm_extract_epi64(x0, 1)));
+      set(static_cast<std::uint64_t>(_mm_cvtsi128_si64(x1)));
+      set(static_cast<std::uint64_t>(_mm_extract_epi64(x1, 1)));
+      set(static_cast<std::uint64_t>(_mm_cvtsi128_si64(x2)));
+      set(static_cast<std::uint64_t>(_mm_extract_epi64(x2, 1)));
+      set(static_cast<std::uint64_t>(_mm_cvtsi128_si64(x3)));
+      set(static_cast<std::uint64_t>(_mm_extract_epi64(x3, 1)));
+    }
+    // The scalar choice: t0 < t1 ? (t0 < t2 ? x : z) : (t1 < t2 ? y : z).
+    const __mmask8 k01 = _mm512_cmp_pd_mask(T0, T1, _CMP_LT_OQ), k02 = _mm512_cmp_pd_mask(T0, T2, _CMP_LT_OQ),
+                   k12 = _mm512_cmp_pd_mask(T1, T2, _CMP_LT_OQ);
+    const __mmask8 s0 = static_cast<__mmask8>(k01 & k02), s1 = static_cast<__mmask8>(~k01 & k12);
+    const __mmask8 s2 = static_cast<__mmask8>(~(s0 | s1));
+    GATSBI_LANE_STEP(0, s0)
+    GATSBI_LANE_STEP(1, s1)
+    GATSBI_LANE_STEP(2, s2)
+    // OctoMap's early stop in a ray's last kTailSteps steps: the ray's (float) length ends before
+    // it leaves the voxel just entered (walkTiled's tail loop).
+    const __mmask8 in_tail = static_cast<__mmask8>(_mm512_cmple_epi64_mask(N, tail) & _mm512_cmpgt_epi64_mask(N, one));
+    const __mmask8 stop = _mm512_mask_cmp_pd_mask(in_tail, _mm512_min_pd(T0, _mm512_min_pd(T1, T2)), LEN, _CMP_GT_OQ);
+    N = _mm512_sub_epi64(N, one);
+    const __mmask8 done = static_cast<__mmask8>(stop | _mm512_cmpeq_epi64_mask(N, zero));
+    if (__builtin_expect(done == 0, 1)) continue;
+    // Finished lanes take the next rays.
+    bool more = true;
+    unsigned reloaded = 0;
+    for (unsigned i = 0; i < 8; ++i) {
+      if (!((done >> i) & 1u)) continue;
+      if (more && nextLong(lane[i])) {
+        GATSBI_LANE_LOAD(i)
+        reloaded |= 1u << i;
+      } else {
+        more = false;
+      }
+    }
+    if (more) continue;
+    alignas(64) double tb[3][8];
+    alignas(64) std::int64_t rb[3][8], nb[8];
+    _mm512_store_pd(tb[0], T0);
+    _mm512_store_pd(tb[1], T1);
+    _mm512_store_pd(tb[2], T2);
+    _mm512_store_si512(reinterpret_cast<__m512i*>(rb[0]), R0);
+    _mm512_store_si512(reinterpret_cast<__m512i*>(rb[1]), R1);
+    _mm512_store_si512(reinterpret_cast<__m512i*>(rb[2]), R2);
+    _mm512_store_si512(reinterpret_cast<__m512i*>(nb), N);
+    // No long ray left: the other lanes finish alone (at most seven rays).
+    for (unsigned i = 0; i < 8; ++i) {
+      TiledRay& w = lane[i];
+      if ((reloaded >> i) & 1u) {
+        walkTiled(w, bits);  // taken in this step, not walked yet
+      } else if (!((done >> i) & 1u)) {
+        for (int a = 0; a < 3; ++a) {
+          w.t[a] = tb[a][i];
+          w.q[a] = w.e[a] - rb[a][i];
+        }
+        w.n = nb[i];
+        walkTiled(w, bits);
+      }
+    }
+    return;
+  }
+#undef GATSBI_LANE_STEP
+#undef GATSBI_LANE_LOAD
+#undef GATSBI_LANE_AXIS
+}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#endif
+
 }  // namespace
 
 std::uint64_t LabelCounts::of(Label l) const {
@@ -135,6 +440,7 @@ void SemanticMap::applyConfig(const MapConfig& in) {
   c.occupancy_threshold = clampSetting(in.occupancy_threshold, c.clamp_min, c.clamp_max, 0.5, "occupancy_threshold", p);
   c.memory_mib = clampSetting(in.memory_mib, 1.0, 1 << 20, 64.0, "memory_mib", p);
   c.ray_bitset_mib = clampSetting(in.ray_bitset_mib, 0.0625, 1024.0, 4.0, "ray_bitset_mib", p);
+  c.tree_reserve_mib = clampSetting(in.tree_reserve_mib, 0.0, 1 << 20, 0.0, "tree_reserve_mib", p);
   c.keep_radius_m = clampSetting(in.keep_radius_m, 0.0, 1e5, 30.0, "keep_radius_m", p);
   c.high_water = clampSetting(in.high_water, 0.1, 1.0, 0.9, "high_water", p);
   c.low_water = clampSetting(in.low_water, 0.05, c.high_water, 0.6, "low_water", p);
@@ -223,6 +529,11 @@ void SemanticMap::allocateScratch() {
   scratch_bytes_ += tree_.tableBytes();
   tree_cap_bytes_ = share_bytes_ > scratch_bytes_ ? share_bytes_ - scratch_bytes_ : 0;
   tree_.setCapBytes(tree_cap_bytes_);
+  if (config_.tree_reserve_mib > 0) {
+    const std::size_t want = std::min(tree_cap_bytes_, static_cast<std::size_t>(config_.tree_reserve_mib * kMiB));
+    if (tree_.reserve(want) + SemanticOcTree::kChunkBytes <= want) config_problems_ += "tree_reserve_mib: the heap gave less than asked\n";
+  }
+  noteTreeBytes();
 }
 
 void SemanticMap::setVehiclePosition(const Eigen::Vector3d& p_enu_m) {
@@ -483,6 +794,7 @@ bool SemanticMap::integratePassTiled(const Eigen::Vector3d& origin, std::size_t 
       for (int a = 0; a < 3; ++a) sub.hi[a] = static_cast<std::int32_t>(sub.lo[a] + pt[a] * kTileVoxels - 1);
       ++stats.passes;
       const std::int64_t tile_mult[3] = {1, pt[0], pt[0] * pt[1]};
+      for (int a = 0; a < 3; ++a) tile_mult_[a] = tile_mult[a];
       for (int a = 0; a < 3; ++a) {
         const std::int64_t extent = pt[a] * kTileVoxels;
         std::uint32_t* const reversed = part[a] + 3 * kTiledAxisMax;  // the same offsets, last voxel first
@@ -519,7 +831,7 @@ bool SemanticMap::integratePassTiled(const Eigen::Vector3d& origin, std::size_t 
       std::sort(tile_order_.begin(), tile_order_.begin() + static_cast<std::ptrdiff_t>(tiles));
       // In a single pass the occupied endpoints join the same sorted batch (they are distinct from
       // the free voxels, whose bits were just cleared): one walk of the tree instead of two.
-      const std::size_t ep_n = merge_endpoints ? collectEndpoints(ray_count) : 0;
+      const std::size_t ep_n = merge_endpoints ? collectEndpoints(ray_count, true) : 0;
       std::size_t ep_i = 0;
       const std::uint64_t* const eps = endpoints_.data();
       constexpr std::uint64_t kNoEndpoint = ~std::uint64_t{0};
@@ -552,6 +864,16 @@ bool SemanticMap::integratePassTiled(const Eigen::Vector3d& origin, std::size_t 
         }
         for (std::size_t w = 0; w < kTileWords; ++w) {
           std::uint64_t word = words[w];
+          if (word == 0) continue;
+          const std::uint64_t base = tile_code | (w << 6);
+          if (!check && next_ep > (base | 63u) && batch_n + 64 <= batch_cap) {
+            // The usual word: no endpoint falls among its codes and the batch has room for all.
+            do {
+              batch[batch_n++] = base | static_cast<std::uint64_t>(__builtin_ctzll(word));
+              word &= word - 1;
+            } while (word != 0);
+            continue;
+          }
           while (word != 0) {
             const int b = __builtin_ctzll(word);
             word &= word - 1;
@@ -591,102 +913,128 @@ void SemanticMap::traceRaysTiled(const Eigen::Vector3d& origin, std::size_t ray_
   const double r = res_m_;
   std::uint64_t* const bits = bits_.data();
 
+  if (!clip) {
+    // Each axis walks a pointer through its offset table, always forwards (a negative step reads
+    // the reversed table), and is exhausted when the pointer reaches its end.
+    std::size_t ri = 0;
+    const auto next = [&](TiledRay& w) {
+      while (ri < ray_count) {
+        const std::size_t i = ri++;
+        std::int32_t ev[3];
+        unpackKey(endpoints_[i], ev);
+        RayWalk rw;
+        if (!startRayWalk(rays_[i].end, ev, ov, o, of, r, rw)) continue;
+        for (int a = 0; a < 3; ++a) {
+          const std::int32_t c = ov[a] - sub.lo[a];
+          w.q[a] = rw.step[a] > 0 ? part[a] + c : part[a] + 3 * kTiledAxisMax + (axis_extent_[a] - 1 - c);
+          w.e[a] = w.q[a] + rw.rem[a];
+          w.t[a] = rw.tmax[a];
+          w.d[a] = rw.tdelta[a];
+          w.step[a] = rw.step[a];
+        }
+        w.n = rw.n;
+        w.length = rw.lf;
+        return true;
+      }
+      return false;
+    };
+#if GATSBI_MAP_SIMD_WALK
+    if (config_.vector_walk && simdWalkAvailable()) {
+      const std::int64_t tile_bits[3] = {tile_mult_[0] << kTileBitsShift, tile_mult_[1] << kTileBitsShift, tile_mult_[2] << kTileBitsShift};
+      // Rays set up eight at a time (the last few one by one).
+      static_assert(sizeof(Ray) == 4 * sizeof(float), "setUpRays8 reads four floats a ray");
+      RaySetUp su;
+      su.r = r;
+      for (int a = 0; a < 3; ++a) {
+        su.ov[a] = ov[a];
+        su.of[a] = of[a];
+        for (int p = 0; p < 2; ++p) {
+          su.from_border[p][a] = (ov[a] + 0.5) * r + static_cast<double>(static_cast<float>((p == 1 ? 0.5 : -0.5) * r)) - o[a];
+        }
+        const std::int32_t c = ov[a] - sub.lo[a];
+        su.table[1][a] = part[a] + c;
+        su.table[0][a] = part[a] + 3 * kTiledAxisMax + (axis_extent_[a] - 1 - c);
+      }
+      TiledRay buf[8];
+      unsigned buffered = 0, at = 0, valid = 0;
+      const auto next8 = [&](TiledRay& w) {
+        for (;;) {
+          while (at < buffered) {
+            const unsigned i = at++;
+            if ((valid >> i) & 1u) {
+              w = buf[i];
+              return true;
+            }
+          }
+          if (ri + 8 > ray_count) return next(w);
+          valid = setUpRays8(su, rays_[ri].end, endpoints_.data() + ri, buf);
+          ri += 8;
+          buffered = 8;
+          at = 0;
+        }
+      };
+      walkTiledLockstep(next8, bits, tile_bits);
+      return;
+    }
+#endif
+    TiledRay w;
+    while (next(w)) walkTiled(w, bits);
+    return;
+  }
   for (std::size_t ri = 0; ri < ray_count; ++ri) {
     const Ray& ray = rays_[ri];
     std::int32_t ev[3];
     unpackKey(endpoints_[ri], ev);
-    if (clip && !rayMeetsBox(ov, ev, sub.lo, sub.hi)) continue;
+    if (!rayMeetsBox(ov, ev, sub.lo, sub.hi)) continue;
     RayWalk w;
     if (!startRayWalk(ray.end, ev, ov, o, of, r, w)) continue;
-    const float lf = w.lf;
-    const double length = lf;
+    const double length = w.lf;
     double(&tmax)[3] = w.tmax;
     const double(&tdelta)[3] = w.tdelta;
     std::int32_t(&rem)[3] = w.rem;
     const std::int32_t(&step)[3] = w.step;
     std::int64_t& n = w.n;
-    if (!clip) {
-      // Each axis walks a pointer through its offset table, always forwards (a negative step
-      // reads the reversed table), and is exhausted when the pointer reaches its end: few enough
-      // live values to stay in registers. The last kTailSteps steps carry OctoMap's early-stop test.
-      const std::uint32_t* q[3];
-      const std::uint32_t* qe[3];
-      for (int a = 0; a < 3; ++a) {
-        const std::int32_t c = ov[a] - sub.lo[a];
-        q[a] = step[a] > 0 ? part[a] + c : part[a] + 3 * kTiledAxisMax + (axis_extent_[a] - 1 - c);
-        qe[a] = q[a] + rem[a];
-      }
-      const std::uint32_t *q0 = q[0], *q1 = q[1], *q2 = q[2];
-      const std::uint32_t *const e0 = qe[0], *const e1 = qe[1], *const e2 = qe[2];
-      double t0 = tmax[0], t1 = tmax[1], t2 = tmax[2];
-      const double d0 = tdelta[0], d1 = tdelta[1], d2 = tdelta[2];
-      std::uint32_t b0 = *q0, b1 = *q1, b2 = *q2;
-      for (; n > kTailSteps; --n) {
-        const std::uint32_t bit = b0 + b1 + b2;
+    std::int32_t cur[3] = {ov[0], ov[1], ov[2]};
+    bool entered = false;
+    for (; n > 0; --n) {
+      const bool inside = cur[0] >= sub.lo[0] && cur[0] <= sub.hi[0] && cur[1] >= sub.lo[1] && cur[1] <= sub.hi[1] &&
+                          cur[2] >= sub.lo[2] && cur[2] <= sub.hi[2];
+      if (inside) {
+        entered = true;
+        const std::uint32_t bit = part[0][cur[0] - sub.lo[0]] + part[1][cur[1] - sub.lo[1]] + part[2][cur[2] - sub.lo[2]];
         bits[bit >> 6] |= 1ull << (bit & 63);
-        if (t0 < t1) {
-          if (t0 < t2) {
-            t0 = (++q0 == e0) ? kInf : t0 + d0;
-            b0 = *q0;
-          } else {
-            t2 = (++q2 == e2) ? kInf : t2 + d2;
-            b2 = *q2;
-          }
-        } else if (t1 < t2) {
-          t1 = (++q1 == e1) ? kInf : t1 + d1;
-          b1 = *q1;
-        } else {
-          t2 = (++q2 == e2) ? kInf : t2 + d2;
-          b2 = *q2;
-        }
+      } else if (entered) {
+        break;  // a segment meets a box in one interval
       }
-      for (; n > 0; --n) {
-        const std::uint32_t bit = *q0 + *q1 + *q2;
-        bits[bit >> 6] |= 1ull << (bit & 63);
-        if (t0 < t1) {
-          if (t0 < t2) {
-            t0 = (++q0 == e0) ? kInf : t0 + d0;
-          } else {
-            t2 = (++q2 == e2) ? kInf : t2 + d2;
-          }
-        } else if (t1 < t2) {
-          t1 = (++q1 == e1) ? kInf : t1 + d1;
-        } else {
-          t2 = (++q2 == e2) ? kInf : t2 + d2;
-        }
-        if (n > 1 && std::min(t0, std::min(t1, t2)) > length) break;
-      }
-    } else {
-      std::int32_t cur[3] = {ov[0], ov[1], ov[2]};
-      bool entered = false;
-      for (; n > 0; --n) {
-        const bool inside = cur[0] >= sub.lo[0] && cur[0] <= sub.hi[0] && cur[1] >= sub.lo[1] && cur[1] <= sub.hi[1] &&
-                            cur[2] >= sub.lo[2] && cur[2] <= sub.hi[2];
-        if (inside) {
-          entered = true;
-          const std::uint32_t bit = part[0][cur[0] - sub.lo[0]] + part[1][cur[1] - sub.lo[1]] + part[2][cur[2] - sub.lo[2]];
-          bits[bit >> 6] |= 1ull << (bit & 63);
-        } else if (entered) {
-          break;  // a segment meets a box in one interval
-        }
-        int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
-        cur[a] += step[a];
-        tmax[a] = (--rem[a] == 0) ? kInf : tmax[a] + tdelta[a];
-        if (n <= kTailSteps && n > 1 && std::min(tmax[0], std::min(tmax[1], tmax[2])) > length) break;
-      }
+      int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
+      cur[a] += step[a];
+      tmax[a] = (--rem[a] == 0) ? kInf : tmax[a] + tdelta[a];
+      if (n <= kTailSteps && n > 1 && std::min(tmax[0], std::min(tmax[1], tmax[2])) > length) break;
     }
   }
 }
 
-std::size_t SemanticMap::collectEndpoints(std::size_t ray_count) {
+std::size_t SemanticMap::collectEndpoints(std::size_t ray_count, bool packed_keys) {
   const std::int32_t off = kKeyOffset;
-  // Occupied endpoints: distinct voxels, infrastructure if any of its points is.
+  // Occupied endpoints: distinct voxels, infrastructure if any of its points is. The end keys
+  // integrateImpl packed are read back unless the sparse path has reused the buffer (the codes are
+  // written over the keys behind the read position).
   std::size_t m = 0;
   for (std::size_t r = 0; r < ray_count; ++r) {
     if (!(rays_[r].flags & kRayHit)) continue;
-    const auto ev = indexAt(Eigen::Vector3d(rays_[r].end[0], rays_[r].end[1], rays_[r].end[2]));
-    if (!ev) continue;
-    const std::int32_t kx = ev->i + off, ky = ev->j + off, kz = ev->k + off;
+    std::int32_t kx, ky, kz;
+    if (packed_keys) {
+      const std::uint64_t k = endpoints_[r];
+      kx = static_cast<std::int32_t>(k & 0xFFFFu);
+      ky = static_cast<std::int32_t>((k >> 16) & 0xFFFFu);
+      kz = static_cast<std::int32_t>((k >> 32) & 0xFFFFu);
+    } else {
+      const auto ev = indexAt(Eigen::Vector3d(rays_[r].end[0], rays_[r].end[1], rays_[r].end[2]));
+      if (!ev) continue;
+      kx = ev->i + off;
+      ky = ev->j + off;
+      kz = ev->k + off;
+    }
     if (mission_gate_ && !insideMission(kx, ky, kz)) {
       ++counters_.dropped_updates_outside_mission;
       continue;
@@ -713,8 +1061,8 @@ std::size_t SemanticMap::collectEndpoints(std::size_t ray_count) {
   return u;
 }
 
-void SemanticMap::applyEndpoints(std::size_t ray_count, ScanStats& stats) {
-  const std::size_t u = collectEndpoints(ray_count);
+void SemanticMap::applyEndpoints(std::size_t ray_count, ScanStats& stats, bool packed_keys) {
+  const std::size_t u = collectEndpoints(ray_count, packed_keys);
   if (u > 0) {
     maybeReduce();
     const bool root_new = tree_.rootNode() == nullptr;
@@ -806,7 +1154,7 @@ void SemanticMap::integrateSparse(const Eigen::Vector3d& origin, std::size_t ray
   }
   compact();
   flushBatch(n, stats);
-  applyEndpoints(ray_count, stats);
+  applyEndpoints(ray_count, stats, false);
 }
 
 void SemanticMap::traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip) {
@@ -920,7 +1268,10 @@ bool SemanticMap::insideMission(std::int32_t x, std::int32_t y, std::int32_t z) 
          z <= mission_box_.hi[2];
 }
 
-void SemanticMap::noteTreeBytes() { peak_tree_bytes_ = std::max(peak_tree_bytes_, tree_.footprintBytes()); }
+void SemanticMap::noteTreeBytes() {
+  peak_tree_bytes_ = std::max(peak_tree_bytes_, tree_.footprintBytes());
+  peak_used_tree_bytes_ = std::max(peak_used_tree_bytes_, tree_.footprintBytes() - tree_.reserveBytes());
+}
 
 // ------------------------------------------------------------------------------------------------
 // The batch walk: one depth-first descent per sorted batch. Each leaf gets exactly the arithmetic of
@@ -1104,7 +1455,11 @@ bool SemanticMap::applySorted(SemanticNode* node, unsigned depth, bool just_crea
     } else {
       while (q != e && detail::childAt(*q, depth) == c) ++q;
     }
-    if (q != e) __builtin_prefetch(node->child(detail::childAt(*q, depth)));
+    // The next child's node was asked for on entry; ask for its child array now, while this
+    // child's subtree is walked (it is the next miss on the way down).
+    if (q != e) {
+      if (const SemanticNode* next = node->child(detail::childAt(*q, depth))) __builtin_prefetch(next->childArrayAddress());
+    }
     SemanticNode* child = node->child(c);
     bool created = false;
     if (child == nullptr) {
@@ -1178,6 +1533,8 @@ MemoryStats SemanticMap::memory() const {
   m.scratch_bytes = scratch_bytes_;
   m.tree_cap_bytes = tree_cap_bytes_;
   m.tree_bytes = tree_.footprintBytes();
+  m.reserved_bytes = tree_.reserveBytes();
+  m.peak_used_tree_bytes = std::max(peak_used_tree_bytes_, m.tree_bytes - m.reserved_bytes);
   m.live_bytes = tree_.liveBytes();
   m.peak_tree_bytes = std::max(peak_tree_bytes_, m.tree_bytes);
   m.nodes = tree_.nodeCount();

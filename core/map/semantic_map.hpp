@@ -40,6 +40,14 @@ struct MapConfig {
   double ray_bitset_mib = 4.0;
   std::size_t batch_updates = 1u << 18;
   std::size_t max_points_per_pass = 1u << 17;
+  // Of the tree's part, MiB taken from the heap at construction and touched page by page, so that
+  // scans growing the tree make neither heap calls nor first-touch page faults (a real-time
+  // choice: the share is the map's anyway). More than the tree's part takes all of it; 0 = none
+  // (the pool takes 64 KiB chunks as the tree grows).
+  double tree_reserve_mib = 0.0;
+  // Walk rays eight at a time in AVX-512 lanes when the CPU has them (x86-64); the result is the
+  // scalar walk's, bit for bit. false forces the scalar walk (tests compare the two).
+  bool vector_walk = true;
 
   // Mission volume: under memory pressure what lies outside is dropped and no longer inserted.
   std::optional<AabbEnu> mission_volume_enu_m;
@@ -113,8 +121,10 @@ struct MemoryStats {
   std::size_t scratch_bytes = 0;    // taken at construction
   std::size_t tree_cap_bytes = 0;   // share - scratch
   std::size_t tree_bytes = 0;       // the tree's pool: 64 KiB chunks taken from the heap
+  std::size_t reserved_bytes = 0;   // of tree_bytes, reserved chunks not in use yet
   std::size_t live_bytes = 0;       // nodes × 16 + child arrays × 64 in use inside the pool
   std::size_t peak_tree_bytes = 0;
+  std::size_t peak_used_tree_bytes = 0;  // peak of tree_bytes - reserved_bytes (chunks in use)
   std::size_t nodes = 0;
   std::size_t child_arrays = 0;
   bool saturated = false;           // at the cap with nothing left to shed: no new nodes
@@ -245,10 +255,12 @@ class SemanticMap {
   bool integratePassTiled(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& bbox, ScanStats& stats);
   void traceRaysTiled(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip);
   void integrateSparse(const Eigen::Vector3d& origin, std::size_t ray_count, ScanStats& stats);
-  void applyEndpoints(std::size_t ray_count, ScanStats& stats);
+  // packed_keys: endpoints_ still holds the end keys integrateImpl packed (false after the sparse
+  // path, which reuses the buffer).
+  void applyEndpoints(std::size_t ray_count, ScanStats& stats, bool packed_keys = true);
   // Sorted, distinct endpoint codes (occupied flag, infrastructure flag if any of its points is)
   // into endpoints_; returns how many.
-  std::size_t collectEndpoints(std::size_t ray_count);
+  std::size_t collectEndpoints(std::size_t ray_count, bool packed_keys);
   void dropUpdates(const std::uint64_t* b, const std::uint64_t* e);
   void traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_count, const Box& sub, bool clip);
   void flushBatch(std::size_t& n, ScanStats& stats, bool sorted = false);
@@ -302,12 +314,14 @@ class SemanticMap {
   // Morton order.
   std::vector<std::uint32_t> axis_bits_;
   std::int32_t axis_extent_[3] = {0, 0, 0};
+  std::int64_t tile_mult_[3] = {1, 1, 1};  // tiles per step along each axis, this pass
   std::vector<std::uint64_t> tile_order_;
 
   std::size_t share_bytes_ = 0;
   std::size_t scratch_bytes_ = 0;
   std::size_t tree_cap_bytes_ = 0;
   std::size_t peak_tree_bytes_ = 0;
+  std::size_t peak_used_tree_bytes_ = 0;
   bool saturated_ = false;
   std::size_t reduce_bytes_ = 0;            // tree bytes after the last reduction
   std::uint64_t refusals_at_reduce_ = 0;

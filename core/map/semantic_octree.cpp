@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <new>
 
 namespace gatsbi::map {
@@ -18,6 +19,8 @@ SemanticOcTree::~SemanticOcTree() {
   root = nullptr;
   tree_size = 0;
   for (const Chunk& c : chunks_) ::operator delete(c.base);
+  for (std::uint8_t* b : reserve_) ::operator delete(b);
+  reserve_.clear();
   chunks_.clear();
   by_base_.clear();
 }
@@ -32,6 +35,7 @@ void SemanticOcTree::setCapBytes(std::size_t cap_bytes) {
   try {
     if (chunks_.capacity() < max_chunks) chunks_.reserve(max_chunks);
     if (by_base_.capacity() < max_chunks) by_base_.reserve(max_chunks);
+    if (reserve_.capacity() < max_chunks) reserve_.reserve(max_chunks);
     for (auto& p : partial_) {
       if (p.capacity() < max_chunks) p.reserve(max_chunks);
     }
@@ -41,7 +45,7 @@ void SemanticOcTree::setCapBytes(std::size_t cap_bytes) {
 }
 
 std::size_t SemanticOcTree::tableBytes() const {
-  return chunks_.capacity() * sizeof(Chunk) + by_base_.capacity() * sizeof(ChunkRef) +
+  return chunks_.capacity() * sizeof(Chunk) + by_base_.capacity() * sizeof(ChunkRef) + reserve_.capacity() * sizeof(std::uint8_t*) +
          (partial_[0].capacity() + partial_[1].capacity()) * sizeof(std::uint32_t);
 }
 
@@ -112,9 +116,16 @@ bool SemanticOcTree::chunkFor(unsigned kind) {
       return true;
     }
   }
-  if (chunk_count_ >= chunks_.capacity() || footprintBytes() + kChunkBytes > cap_bytes_) return false;
-  auto* base = static_cast<std::uint8_t*>(::operator new(kChunkBytes, std::nothrow));
-  if (base == nullptr) return false;
+  if (chunk_count_ >= chunks_.capacity()) return false;
+  std::uint8_t* base = nullptr;
+  if (!reserve_.empty()) {
+    base = reserve_.back();  // taken and counted already
+    reserve_.pop_back();
+  } else {
+    if (footprintBytes() + kChunkBytes > cap_bytes_) return false;
+    base = static_cast<std::uint8_t*>(::operator new(kChunkBytes, std::nothrow));
+    if (base == nullptr) return false;
+  }
   Chunk c;
   c.base = base;
   c.kind = static_cast<std::uint8_t>(kind);
@@ -132,6 +143,23 @@ bool SemanticOcTree::chunkFor(unsigned kind) {
   return true;
 }
 
+std::size_t SemanticOcTree::reserve(std::size_t bytes) {
+  std::size_t done = 0;
+  const std::size_t before = reserve_.size();
+  while (done + kChunkBytes <= bytes && footprintBytes() + kChunkBytes <= cap_bytes_ && chunk_count_ + reserve_.size() < chunks_.capacity() &&
+         reserve_.size() < reserve_.capacity()) {
+    auto* base = static_cast<std::uint8_t*>(::operator new(kChunkBytes, std::nothrow));
+    if (base == nullptr) break;
+    std::memset(base, 0, kChunkBytes);  // first touch now, not while a scan grows the tree
+    reserve_.push_back(base);
+    done += kChunkBytes;
+  }
+  // Handed out last-taken first; the heap usually gives ascending addresses, so reverse to use
+  // them in address order (neighbouring chunks for nodes made one after the other).
+  std::reverse(reserve_.begin() + static_cast<std::ptrdiff_t>(before), reserve_.end());
+  return done;
+}
+
 void* SemanticOcTree::takeSlot(unsigned kind) {
   auto& partial = partial_[kind];
   for (;;) {
@@ -144,6 +172,9 @@ void* SemanticOcTree::takeSlot(unsigned kind) {
     if (c.free != nullptr) {
       FreeSlot* s = c.free;
       c.free = s->next;
+      // The free list runs through freed slots scattered over the chunk: reading the next link is
+      // a cache miss on the following take unless it is asked for now.
+      __builtin_prefetch(c.free, 1);
       --c.free_count;
       p = s;
     } else if (c.bump < slotsPerChunk(kind)) {
@@ -322,7 +353,7 @@ bool SemanticOcTree::countsConsistent() const {
   std::size_t live[2] = {0, 0};
   for (const Chunk& c : chunks_) live[c.kind] += c.live;
   return nodes == tree_size && arrays == child_arrays_ && live[0] == nodes && live[1] == arrays &&
-         (live[0] + free_slots_[0]) * kNodeBytes + (live[1] + free_slots_[1]) * kChildArrayBytes == footprintBytes();
+         (live[0] + free_slots_[0]) * kNodeBytes + (live[1] + free_slots_[1]) * kChildArrayBytes == chunk_count_ * kChunkBytes;
 }
 
 }  // namespace gatsbi::map

@@ -45,6 +45,7 @@ class SemanticNode : public octomap::OcTreeNode {
   }
 
   bool hasChildArray() const { return children != nullptr; }
+  const void* childArrayAddress() const { return children; }  // for prefetching (may be null)
   SemanticNode* child(unsigned i) const { return children != nullptr ? static_cast<SemanticNode*>(children[i]) : nullptr; }
   bool hasAnyChild() const {
     if (children == nullptr) return false;
@@ -90,7 +91,13 @@ class SemanticOcTree final : public octomap::OccupancyOcTreeBase<SemanticNode> {
   // The fuller of the two kinds, as a fraction of its part of the cap (1 = that kind is full).
   double fill() const;
   std::size_t capBytes() const { return cap_bytes_; }
-  std::size_t footprintBytes() const { return chunk_count_ * kChunkBytes; }
+  // Heap taken by the pool: chunks in use plus the reserve not handed out yet.
+  std::size_t footprintBytes() const { return (chunk_count_ + reserve_.size()) * kChunkBytes; }
+  std::size_t reserveBytes() const { return reserve_.size() * kChunkBytes; }
+  // Takes up to `bytes` of chunks from the heap now (within the cap) and touches every page, so
+  // that the tree grows later without heap calls or first-touch page faults. Returns the bytes
+  // reserved (less if the heap refuses; a refusal here is not counted as a pool refusal).
+  std::size_t reserve(std::size_t bytes);
   std::size_t liveBytes() const { return tree_size * kNodeBytes + child_arrays_ * kChildArrayBytes; }
   std::size_t nodeCount() const { return tree_size; }
   std::size_t childArrayCount() const { return child_arrays_; }
@@ -154,6 +161,7 @@ class SemanticOcTree final : public octomap::OccupancyOcTreeBase<SemanticNode> {
   };
   std::vector<Chunk> chunks_;
   std::vector<ChunkRef> by_base_;
+  std::vector<std::uint8_t*> reserve_;      // chunks taken and touched, not yet given a kind
   std::vector<std::uint32_t> partial_[2];  // chunks (by index) that may have free slots, per kind
   std::size_t chunk_count_ = 0;
   std::size_t free_slots_[2] = {0, 0};    // free-list plus never-used slots, per kind

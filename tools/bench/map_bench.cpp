@@ -1,17 +1,21 @@
 // gatsbi-bench map: synthetic VLP-16 revolutions (16 lasers at -15..+15° every 2°, 1800 azimuth
 // steps, 28 800 points, 100 m range) ray-cast in a bridge scene (deck, piers, ground) from a few
 // sensor poses, integrated by gatsbi::map::SemanticMap and, on the same scans in the same run, by
-// plain octomap::OcTree::insertPointCloud. Rays that hit nothing return a point at 130 m, which
-// both maps carve free up to the 100 m max range. One JSON line per resolution, 1.0 m then 0.5 m;
-// the last line (0.5 m) is the summary. Options: --resolution R (one resolution only),
-// --ours-only (skip OctoMap, for profiling). Wall time is the figure; thread CPU time is printed
-// beside it because the machine may be shared.
+// plain octomap::OcTree::insertPointCloud, each in a pass of its own (ours first). Rays that hit
+// nothing return a point at 130 m, which both maps carve free up to the 100 m max range. One JSON
+// line per resolution, 1.0 m then 0.5 m; the last line (0.5 m) is the summary. The map's share
+// (256 MiB) is reserved and touched at construction (MapConfig::tree_reserve_mib).
+// Options: --resolution R (one resolution only), --ours-only (skip OctoMap, for profiling),
+// --interleaved (alternate ours and OctoMap revolution by revolution, as the figures were taken
+// before), --no-reserve (the pool takes chunks as the tree grows), --scalar-walk (no AVX-512 ray
+// walk). Wall time and thread CPU time are both printed because the machine may be shared.
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <sys/resource.h>
 #include <string>
 #include <vector>
 
@@ -30,6 +34,13 @@ double threadCpuS() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Minor page faults of this process so far (first touches of fresh heap pages).
+long minorFaults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
 }
 
 constexpr double kPi = 3.14159265358979323846;
@@ -127,48 +138,81 @@ struct Result {
   double resolution_m = 0;
   double ours_s = 0, octomap_s = 0;
   double ours_cpu_s = 0, octomap_cpu_s = 0;
-  double worst_revolution_ms = 0;
+  double worst_revolution_ms = 0, worst_revolution_cpu_ms = 0;
   std::size_t points = 0, revolutions = 0;
-  double peak_map_mib = 0, octomap_mib = 0;
+  double peak_map_mib = 0, octomap_mib = 0, map_taken_mib = 0;
+  std::uint64_t reductions = 0;
+  long ours_faults = 0;
+  bool interleaved = false;
   std::uint64_t compared = 0, mismatched = 0;
   std::uint64_t free_updates = 0, occupied_updates = 0;
 };
 
-Result runResolution(double res, const std::vector<Revolution>& revs, linux_io::MonotonicClock& clock, bool with_octomap) {
+Result runResolution(double res, const std::vector<Revolution>& revs, linux_io::MonotonicClock& clock, bool with_octomap, bool interleaved, bool reserve, bool vector_walk) {
   Result out;
   out.resolution_m = res;
   map::MapConfig cfg;
   cfg.resolution_m = res;
   cfg.max_range_m = kMaxRangeM;
-  cfg.memory_mib = 1024;
+  // A share with room for the 0.5 m map (its tree peaks near 140 MiB here, below the reduction
+  // marks), all of it reserved and touched at construction as a real-time deployment would.
+  cfg.memory_mib = 256;
+  cfg.tree_reserve_mib = reserve ? cfg.memory_mib : 0.0;
+  cfg.vector_walk = vector_walk;
   map::SemanticMap ours(cfg);
   octomap::OcTree plain(res);
   plain.setProbHit(cfg.prob_hit);
   plain.setProbMiss(cfg.prob_miss);
   plain.setClampingThresMin(cfg.clamp_min);
   plain.setClampingThresMax(cfg.clamp_max);
-  for (const Revolution& rev : revs) {
+  // Ours and OctoMap each integrate all revolutions in a pass of their own (ours first), so that
+  // neither is timed with the other's tree in the caches and TLB; --interleaved alternates them
+  // revolution by revolution instead (how the figures were taken before).
+  const auto runOurs = [&](const Revolution& rev) {
+    const long f0 = minorFaults();
     const double c0 = threadCpuS();
     const exec::TimeUs t0 = clock.nowUs();
     const map::ScanStats st = ours.integrateScan({rev.origin, rev.points, rev.classes});
-    out.free_updates += st.free_updates;
-    out.occupied_updates += st.occupied_updates;
     const exec::TimeUs t1 = clock.nowUs();
     const double c1 = threadCpuS();
-    if (with_octomap) plain.insertPointCloud(rev.cloud, octomap::point3d(static_cast<float>(rev.origin.x()), static_cast<float>(rev.origin.y()),
-                                                       static_cast<float>(rev.origin.z())),
+    out.ours_faults += minorFaults() - f0;
+    out.free_updates += st.free_updates;
+    out.occupied_updates += st.occupied_updates;
+    out.ours_cpu_s += c1 - c0;
+    out.ours_s += (t1 - t0) * 1e-6;
+    out.worst_revolution_ms = std::max(out.worst_revolution_ms, (t1 - t0) * 1e-3);
+    out.worst_revolution_cpu_ms = std::max(out.worst_revolution_cpu_ms, (c1 - c0) * 1e3);
+    out.points += rev.points.size();
+    ++out.revolutions;
+  };
+  const auto runPlain = [&](const Revolution& rev) {
+    const double c1 = threadCpuS();
+    const exec::TimeUs t1 = clock.nowUs();
+    plain.insertPointCloud(rev.cloud, octomap::point3d(static_cast<float>(rev.origin.x()), static_cast<float>(rev.origin.y()), static_cast<float>(rev.origin.z())),
                            kMaxRangeM);
     const exec::TimeUs t2 = clock.nowUs();
     const double c2 = threadCpuS();
-    out.ours_cpu_s += c1 - c0;
     out.octomap_cpu_s += c2 - c1;
-    out.ours_s += (t1 - t0) * 1e-6;
     out.octomap_s += (t2 - t1) * 1e-6;
-    out.worst_revolution_ms = std::max(out.worst_revolution_ms, (t1 - t0) * 1e-3);
-    out.points += rev.points.size();
-    ++out.revolutions;
+  };
+  if (interleaved) {
+    for (const Revolution& rev : revs) {
+      runOurs(rev);
+      if (with_octomap) runPlain(rev);
+    }
+  } else {
+    for (const Revolution& rev : revs) runOurs(rev);
+    if (with_octomap) {
+      for (const Revolution& rev : revs) runPlain(rev);
+    }
   }
-  out.peak_map_mib = static_cast<double>(ours.memory().peakBytes()) / (1024.0 * 1024.0);
+  // Peak in use (scratch + chunks holding the tree); the share taken from the heap, reserve
+  // included, beside it.
+  const map::MemoryStats mem = ours.memory();
+  out.peak_map_mib = static_cast<double>(mem.scratch_bytes + mem.peak_used_tree_bytes) / (1024.0 * 1024.0);
+  out.map_taken_mib = static_cast<double>(mem.peakBytes()) / (1024.0 * 1024.0);
+  out.reductions = ours.counters().reductions;
+  out.interleaved = interleaved;
   out.octomap_mib = static_cast<double>(plain.memoryUsage()) / (1024.0 * 1024.0);
   // Occupancy classification of every voxel OctoMap knows (pruned leaves checked voxel by voxel
   // up to 8³, at their centre beyond), and the known volumes must agree too.
@@ -195,14 +239,14 @@ Result runResolution(double res, const std::vector<Revolution>& revs, linux_io::
 
 std::string toJson(const Result& r, bool summary) {
   const double pps = r.points / r.ours_s, opps = r.points / r.octomap_s;
-  char buf[768];
+  char buf[1024];
   std::snprintf(buf, sizeof(buf),
                 "{%s\"resolution_m\": %.2f, \"points_per_s\": %.0f, \"octomap_points_per_s\": %.0f, \"speedup\": %.2f, "
-                "\"revolution_ms\": %.2f, \"octomap_revolution_ms\": %.2f, \"revolution_cpu_ms\": %.2f, \"octomap_revolution_cpu_ms\": %.2f, \"speedup_cpu\": %.2f, \"worst_revolution_ms\": %.2f, \"peak_map_mib\": %.2f, "
+                "\"revolution_ms\": %.2f, \"octomap_revolution_ms\": %.2f, \"revolution_cpu_ms\": %.2f, \"octomap_revolution_cpu_ms\": %.2f, \"speedup_cpu\": %.2f, \"worst_revolution_ms\": %.2f, \"worst_revolution_cpu_ms\": %.2f, \"peak_map_mib\": %.2f, \"map_taken_mib\": %.2f, \"reductions\": %" PRIu64 ", \"page_faults_per_rev\": %.0f, \"interleaved\": %s, "
                 "\"octomap_mib\": %.2f, \"free_updates_per_rev\": %.0f, \"occupied_updates_per_rev\": %.0f, \"revolutions\": %zu, \"points\": %zu, \"voxels_compared\": %" PRIu64 ", \"voxels_mismatched\": %" PRIu64 "}",
                 summary ? "\"suite\": \"map\", " : "", r.resolution_m, pps, opps, pps / opps, 1e3 * r.ours_s / r.revolutions,
                 1e3 * r.octomap_s / r.revolutions, 1e3 * r.ours_cpu_s / r.revolutions, 1e3 * r.octomap_cpu_s / r.revolutions,
-                r.octomap_cpu_s / r.ours_cpu_s, r.worst_revolution_ms, r.peak_map_mib, r.octomap_mib, static_cast<double>(r.free_updates) / r.revolutions,
+                r.octomap_cpu_s / r.ours_cpu_s, r.worst_revolution_ms, r.worst_revolution_cpu_ms, r.peak_map_mib, r.map_taken_mib, r.reductions, static_cast<double>(r.ours_faults) / r.revolutions, r.interleaved ? "true" : "false", r.octomap_mib, static_cast<double>(r.free_updates) / r.revolutions,
                 static_cast<double>(r.occupied_updates) / r.revolutions, r.revolutions, r.points, r.compared,
                 r.mismatched);
   return buf;
@@ -222,7 +266,7 @@ int runMap(const Args& args) {
   const std::string only = args.option("--resolution");
   if (!only.empty()) resolutions = {std::atof(only.c_str())};
   for (std::size_t i = 0; i < resolutions.size(); ++i) {
-    const Result r = runResolution(resolutions[i], revs, clock, !args.flag("--ours-only"));
+    const Result r = runResolution(resolutions[i], revs, clock, !args.flag("--ours-only"), args.flag("--interleaved"), !args.flag("--no-reserve"), !args.flag("--scalar-walk"));
     std::printf("map %.2f m: ours %.2f ms/rev (cpu %.2f; %.0f pts/s, worst %.2f ms), octomap %.2f ms/rev (cpu %.2f; %.0f pts/s), speedup %.2f, peak map %.2f MiB (octomap %.2f MiB), "
                 "%" PRIu64 "/%" PRIu64 " voxels differ\n",
                 r.resolution_m, 1e3 * r.ours_s / r.revolutions, 1e3 * r.ours_cpu_s / r.revolutions, r.points / r.ours_s, r.worst_revolution_ms,

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <sstream>
 
 #include <octomap/OcTree.h>
 
@@ -71,6 +72,46 @@ TEST(MapOctomapEquivalence, OccupancyEqualsInsertPointCloudVoxelByVoxel) {
     EXPECT_LE(c.log_odds_mismatched, c.known / 10000) << "res " << res;
     std::printf("res %.1f range %.0f: %zu known voxels, %zu classification mismatches, %zu log-odds mismatches\n", res, range_m, c.known, c.mismatched,
                 c.log_odds_mismatched);
+  }
+}
+
+// The vector walk (eight rays in AVX-512 lanes, where the CPU has it) must give the scalar walk's
+// map exactly: same voxels, same log-odds, same labels. Without AVX-512 both runs take the scalar
+// walk and the test compares it with itself.
+TEST(MapVectorWalk, GivesTheScalarWalksTreeBitForBit) {
+  const std::vector<test::SceneBox> scene = {
+      {{-12, -3, 6}, {12, 3, 7}, true}, {{-6, -2, 0}, {-5, 2, 6}, true}, {{5, -2, 0}, {6, 2, 6}, true}, {{-3, 8, 0}, {1, 11, 4}, false}};
+  // 4 MiB bitset: one pass; 0.0625 MiB: several banded passes (scalar there either way).
+  for (const auto& [res, bitset_mib] : {std::pair{1.0, 4.0}, std::pair{0.5, 4.0}, std::pair{0.25, 4.0}, std::pair{0.5, 0.0625}}) {
+    MapConfig cfg;
+    cfg.resolution_m = res;
+    cfg.max_range_m = 30.0;
+    cfg.min_range_m = 0.0;
+    cfg.memory_mib = 256;
+    cfg.ray_bitset_mib = bitset_mib;
+    MapConfig scalar_cfg = cfg;
+    scalar_cfg.vector_walk = false;
+    SemanticMap vec(cfg), scalar(scalar_cfg);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> ux(-9.0, 9.0), uy(-8.0, -3.5), uz(0.7, 5.5);
+    for (int s = 0; s < 6; ++s) {
+      const Eigen::Vector3d o = Eigen::Vector3d(ux(rng), uy(rng), uz(rng)).cast<float>().cast<double>();
+      // Some points inside the origin's voxel and short rays too (they skip the lanes).
+      test::TestScan scan = test::randomScan(scene, true, o, 5000, 45.0, rng);
+      for (int k = 0; k < 50; ++k) {
+        scan.points.push_back((o + Eigen::Vector3d(0.01 * k, -0.02 * k, 0.015 * k)).cast<float>());
+        scan.classes.push_back(PointClass::kObstacle);
+      }
+      const ScanStats a = vec.integrateScan(scan.input()), b = scalar.integrateScan(scan.input());
+      EXPECT_EQ(a.free_updates, b.free_updates) << "res " << res << " scan " << s;
+      EXPECT_EQ(a.occupied_updates, b.occupied_updates) << "res " << res << " scan " << s;
+    }
+    std::ostringstream va, sa;
+    ASSERT_TRUE(vec.writeBinaryTree(va));
+    ASSERT_TRUE(scalar.writeBinaryTree(sa));
+    EXPECT_TRUE(va.str() == sa.str()) << "res " << res << " bitset " << bitset_mib;
+    EXPECT_EQ(vec.counts(), scalar.counts()) << "res " << res;
+    EXPECT_GT(vec.counts().free, 1000u);
   }
 }
 
