@@ -159,6 +159,12 @@ constexpr std::array kSchema{
              "Capacity of the GTSP instance (vertices); memory grows with its square."),
     floatParam(GATSBI_PARAM(planner, stop_cost_s), "s", 2.0, 0.0, 60.0,
                "Time one picture stop costs (arrive, settle, trigger); tours trade it against distance."),
+    intParam(GATSBI_PARAM(planner, observe_per_voxel), "", 0, 0, 16,
+             "Observation stops per BN voxel hidden behind unmapped space: LiDAR looks that map it (0: off)."),
+    intParam(GATSBI_PARAM(planner, observe_max_voxels), "", 32, 0, 65536,
+             "Most such voxels given observation stops per iteration, nearest the vehicle first."),
+    floatParam(GATSBI_PARAM(planner, observe_max_elevation_deg), "deg", 10.0, 0.0, 80.0,
+               "Steepest ray from an observation stop to its target (keep inside the LiDAR's vertical field)."),
     // [vehicle]
     floatParam(GATSBI_PARAM(vehicle, radius_m), "m", 0.6, 0.05, 5.0,
                "Radius of a sphere that encloses the airframe with its propellers."),

@@ -54,7 +54,7 @@ std::size_t GtspBuilder::orderVoxels(const Eigen::Vector3d& vehicle, bool need_s
       ++r.pending_voxels;
       continue;
     }
-    if (v.candidates == 0) {
+    if (v.candidates == 0 && !(need_shots && v.shot_count > 0)) {  // (an observation stop may cover it)
       ++r.uninspectable_voxels;
       continue;
     }
@@ -274,6 +274,8 @@ std::optional<Viewpoint> GtspBuilder::viewpoint(gtsp::VertexId v) const {
       vp.position_key = gen_->positions()[static_cast<std::size_t>(shot.position)].key;
       vp.pose = shot.pose;
       vp.pairs = gen_->shotMembers(shot);
+      vp.observe = shot.observe;
+      if (shot.observe) vp.observed_voxels = gen_->shotVoxels(shot);
       return vp;
     }
     case VertexKind::kStart:

@@ -10,8 +10,9 @@
 //                        voxel that shot inspects; same start vertex and edges. Any paper tour maps
 //                        to a covering tour no longer than it (coveringTourFromPaper()).
 //
-// Voxels without candidates (uninspectable from the current map) get no cluster; they are
-// reported. When the instance's capacity cannot take every voxel, voxels are taken nearest the
+// Voxels without candidates (uninspectable from the current map) get no cluster, unless the
+// covering reduction has an observation stop for them (a LiDAR look that maps the space in front
+// of them, CandidateConfig::observe_per_voxel); the rest are reported. When the instance's capacity cannot take every voxel, voxels are taken nearest the
 // vehicle first (ties: generator order) and the rest are reported as deferred (plan them in a later
 // receding-horizon iteration). With open_path the tour is an open path from the vehicle (edges into
 // the start cost 0). Memory: sized at construction; build() does not allocate.
@@ -67,6 +68,8 @@ struct Viewpoint {
   PositionKey position_key = 0;     // 0 for the start
   CameraPose pose;
   std::span<const std::int32_t> pairs;  // generator pair indices: the faces it is planned to inspect
+  bool observe = false;                 // an observation stop (no picture): CandidateConfig::observe_per_voxel
+  std::span<const std::int32_t> observed_voxels;  // generator voxel indices it maps (observation stops)
 };
 
 class GtspBuilder {

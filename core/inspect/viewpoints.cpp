@@ -75,6 +75,9 @@ CandidateConfig normalizedConfig(const CandidateConfig& config) {
   c.max_shots = std::max<std::size_t>(c.max_shots, 1);
   if (c.max_shot_members == 0) c.max_shot_members = 2 * (c.max_candidates + c.max_cover_pairs);
   c.max_cells_per_face = std::max<std::size_t>(c.max_cells_per_face, 1);
+  c.observe_per_voxel = std::clamp<std::int32_t>(c.observe_per_voxel, 0, 16);
+  if (c.max_observations == 0) c.max_observations = c.max_voxels * static_cast<std::size_t>(c.observe_per_voxel);
+  if (!c.coverage) c.observe_per_voxel = 0;
   return c;
 }
 
@@ -113,11 +116,18 @@ ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(
   pos_pairs_.assign(pairs_.size(), 0);
   assigned_.assign(pairs_.size(), 0);
   stamp_.assign(config_.max_voxels, -1);
+  observe_pairs_.resize(config_.max_observations);
+  observe_order_.resize(config_.observe_per_voxel > 0 ? config_.max_voxels : 0);
+  observe_chosen_.resize(config_.observe_per_voxel > 0 ? 256 : 0);
 }
 
-BeginStatus ViewpointGenerator::begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist) {
+BeginStatus ViewpointGenerator::begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist,
+                                      const KeySet* observed) {
   phase_ = GeneratorPhase::kIdle;
-  voxel_n_ = face_n_ = pair_n_ = kept_n_ = position_n_ = shot_n_ = shot_member_n_ = shot_voxel_n_ = 0;
+  voxel_n_ = face_n_ = pair_n_ = kept_n_ = position_n_ = shot_n_ = shot_member_n_ = shot_voxel_n_ = observe_n_ = 0;
+  observed_ = observed;
+  observe_chosen_n_ = 0;
+  vehicle_enu_m_ = vehicle_enu_m.allFinite() ? vehicle_enu_m : Eigen::Vector3d::Zero();
   std::fill(position_slots_.begin(), position_slots_.end(), -1);
   counters_ = CandidateCounters{};
   cursor_ = 0;
@@ -204,12 +214,27 @@ GeneratorPhase ViewpointGenerator::step(exec::Budget& budget) {
       coverageForVoxel(cursor_++);
     } else if (phase_ == GeneratorPhase::kShots) {
       if (cursor_ >= position_n_) {
+        cursor_ = 0;
+        if (config_.observe_per_voxel > 0) {
+          orderObservations();
+          phase_ = GeneratorPhase::kObserve;
+        } else {
+          finishShots();
+          phase_ = GeneratorPhase::kDone;
+        }
+        continue;
+      }
+      if (stop()) break;
+      shotsForPosition(cursor_++);
+    } else if (phase_ == GeneratorPhase::kObserve) {
+      if (cursor_ >= observe_order_n_) {
+        finishObservations();
         finishShots();
         phase_ = GeneratorPhase::kDone;
         continue;
       }
       if (stop()) break;
-      shotsForPosition(cursor_++);
+      observeVoxel(static_cast<std::size_t>(observe_order_[cursor_++]));
     }
   }
   budget.charge(work_);
@@ -550,6 +575,187 @@ void ViewpointGenerator::finishShots() {
       VoxelCandidates& v = voxels_[static_cast<std::size_t>(vox)];
       voxel_shots_[static_cast<std::size_t>(v.shot_begin + v.shot_count++)] = static_cast<std::int32_t>(s);
     }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Observation stops (see CandidateConfig::observe_per_voxel)
+
+void ViewpointGenerator::clearanceState(const Eigen::Vector3d& p, int& occupied, int& unknown) {
+  occupied = unknown = 0;
+  const double c = config_.clearance_m;
+  const auto lo = map::indexAt(p - Eigen::Vector3d::Constant(c), res_m_);
+  const auto hi = map::indexAt(p + Eigen::Vector3d::Constant(c), res_m_);
+  if (!lo || !hi) {
+    ++unknown;
+    return;
+  }
+  for (std::int32_t k = lo->k; k <= hi->k; ++k)
+    for (std::int32_t j = lo->j; j <= hi->j; ++j)
+      for (std::int32_t i = lo->i; i <= hi->i; ++i) {
+        const map::VoxelIndex v{i, j, k};
+        const Eigen::Vector3d mn = map::minCornerOf(v, res_m_);
+        const Eigen::Vector3d q = p.cwiseMax(mn).cwiseMin(mn + Eigen::Vector3d::Constant(res_m_));
+        if ((q - p).squaredNorm() > c * c) continue;
+        charge(1);
+        const map::Label l = map_->label(v);
+        if (l == map::Label::kUnknown) ++unknown;
+        else if (l != map::Label::kFree) ++occupied;
+      }
+}
+
+bool ViewpointGenerator::rayOpen(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+  const double len = (to - from).norm();
+  const int steps = static_cast<int>(std::ceil(len / (0.5 * res_m_)));
+  for (int i = 1; i < steps; ++i) {
+    charge(1);
+    const map::Label l = map_->labelAt(from + (to - from) * (static_cast<double>(i) / steps));
+    if (l != map::Label::kFree && l != map::Label::kUnknown) return false;
+  }
+  return true;
+}
+
+bool ViewpointGenerator::rayReturns(const Eigen::Vector3d& from, const Eigen::Vector3d& dir, double range_m) {
+  for (double t = 0.5 * res_m_; t <= range_m; t += 0.5 * res_m_) {
+    const Eigen::Vector3d q = from + dir * t;
+    if (q.z() <= config_.ground_z_m) return true;  // the ground returns
+    charge(1);
+    if (!map::indexAt(q, res_m_)) return false;
+    const map::Label l = map_->labelAt(q);
+    if (l != map::Label::kFree && l != map::Label::kUnknown) return true;
+  }
+  return false;
+}
+
+bool ViewpointGenerator::observes(const Eigen::Vector3d& sensor, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d w = target - sensor;
+  const double d = w.norm();
+  if (!(d > 0.5 * config_.observe_ranges_m[0]) || d > config_.observe_ranges_m[2] + res_m_) return false;
+  if (std::fabs(std::asin(std::clamp(w.z() / d, -1.0, 1.0))) > config_.observe_max_elevation_rad) return false;
+  return rayOpen(sensor, target) && rayReturns(target, w / d, config_.observe_range_m - d);
+}
+
+void ViewpointGenerator::orderObservations() {
+  observe_order_n_ = 0;
+  for (std::size_t v = 0; v < voxel_n_ && observe_order_n_ < observe_order_.size(); ++v) {
+    if (voxels_[v].processed && voxels_[v].candidates == 0) observe_order_[observe_order_n_++] = static_cast<std::int32_t>(v);
+  }
+  charge(observe_order_n_);
+  auto d2 = [&](std::int32_t v) { return (map::centerOf(voxels_[static_cast<std::size_t>(v)].index, res_m_) - vehicle_enu_m_).squaredNorm(); };
+  const std::size_t keep = std::min<std::size_t>(observe_order_n_, static_cast<std::size_t>(std::max(config_.observe_max_voxels, 0)));
+  std::partial_sort(observe_order_.begin(), observe_order_.begin() + static_cast<std::ptrdiff_t>(keep),
+                    observe_order_.begin() + static_cast<std::ptrdiff_t>(observe_order_n_), [&](std::int32_t a, std::int32_t b) {
+                      const double da = d2(a), db = d2(b);
+                      return da < db || (da == db && a < b);
+                    });
+  observe_order_n_ = keep;
+}
+
+void ViewpointGenerator::observeVoxel(std::size_t vi) {
+  const VoxelCandidates& v = voxels_[vi];
+  if (v.candidates != 0) return;
+  std::int32_t found = 0;
+  const double mid = 0.5 * (plan_view_.min_m + plan_view_.max_m);
+  const double depths[3] = {mid, plan_view_.max_m - 0.5 * res_m_, plan_view_.min_m + 0.5 * res_m_};
+  for (std::int32_t f = v.face_begin; f < v.face_begin + v.face_count && found < config_.observe_per_voxel; ++f) {
+    const FaceRef& ref = faces_[static_cast<std::size_t>(f)].ref;
+    if (faces_[static_cast<std::size_t>(f)].cells == 0) continue;  // no cell in front of it passes the geometry
+    const Eigen::Vector3d centre = faceCentre(ref, res_m_), normal = faceNormal(ref.face);
+    // A target cell in front of the face that only unknown space keeps from being a viewpoint.
+    std::optional<Eigen::Vector3d> target;
+    for (const double d : depths) {
+      const auto idx = map::indexAt(centre + normal * d, res_m_);
+      if (!idx) continue;
+      const Eigen::Vector3d c = map::centerOf(*idx, res_m_);
+      int occupied = 0, unknown = 0;
+      clearanceState(c, occupied, unknown);
+      if (occupied == 0 && unknown > 0) {
+        target = c;
+        break;
+      }
+    }
+    if (!target) continue;
+    // Stops already chosen for other voxels first: one look maps a whole stretch of facade.
+    for (std::size_t k = observe_chosen_n_; k > 0 && found < config_.observe_per_voxel; --k) {
+      const std::int32_t p = observe_chosen_[k - 1];
+      if (!observes(positionEnuM(p), *target)) continue;
+      if (observe_n_ >= observe_pairs_.size()) {
+        ++counters_.observe_overflow;
+        return;
+      }
+      observe_pairs_[observe_n_++] = {p, static_cast<std::int32_t>(vi)};
+      if (found++ == 0) ++counters_.observe_voxels;
+    }
+    if (found > 0) return;
+    const double az0 = std::fabs(normal.z()) > 0.5 ? 0.0 : std::atan2(normal.y(), normal.x());
+    const double emax = config_.observe_max_elevation_rad;
+    const double elevations[6] = {-0.2 * emax, 0.2 * emax, -0.6 * emax, 0.6 * emax, -emax, emax};
+    for (const double r : config_.observe_ranges_m) {
+      if (found >= config_.observe_per_voxel) break;
+      bool at_this_range = false;
+      for (int ei = 0; ei < 6 && !at_this_range; ++ei) {
+        const double e = elevations[ei];
+        for (int ai = 0; ai < 12 && !at_this_range; ++ai) {
+          // The sensor sits on the face's side first (azimuths alternate away from its normal).
+          const double a = az0 + std::numbers::pi / 6.0 * ((ai + 1) / 2) * (ai % 2 == 0 ? 1.0 : -1.0);
+          const Eigen::Vector3d dir(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));  // from the target outwards
+          const auto sidx = map::indexAt(*target + dir * r, res_m_);
+          if (!sidx) continue;
+          const Eigen::Vector3d sc = map::centerOf(*sidx, res_m_);
+          if (sc.z() < config_.ground_z_m + config_.clearance_m) continue;
+          const PositionKey key = positionKey(*sidx);
+          if ((observed_ != nullptr && observed_->contains(key)) || (blacklist_ != nullptr && blacklist_->contains(key))) continue;
+          std::int32_t p = lookupPosition(key);
+          if (p < 0) p = insertPosition(*sidx, key);
+          if (p < 0) {
+            ++counters_.positions_overflow;
+            return;
+          }
+          if (!clearanceOk(p)) continue;
+          if (!observes(sc, *target)) continue;
+          if (observe_n_ >= observe_pairs_.size()) {
+            ++counters_.observe_overflow;
+            return;
+          }
+          observe_pairs_[observe_n_++] = {p, static_cast<std::int32_t>(vi)};
+          if (observe_chosen_n_ < observe_chosen_.size()) observe_chosen_[observe_chosen_n_++] = p;
+          if (found++ == 0) ++counters_.observe_voxels;
+          at_this_range = true;
+        }
+      }
+    }
+  }
+}
+
+void ViewpointGenerator::finishObservations() {
+  // One observation stop per distinct position, covering every voxel observed from it.
+  std::sort(observe_pairs_.begin(), observe_pairs_.begin() + static_cast<std::ptrdiff_t>(observe_n_),
+            [](const ObservePair& a, const ObservePair& b) { return a.position < b.position || (a.position == b.position && a.voxel < b.voxel); });
+  for (std::size_t i = 0; i < observe_n_;) {
+    std::size_t j = i;
+    while (j < observe_n_ && observe_pairs_[j].position == observe_pairs_[i].position) ++j;
+    const std::size_t n = j - i;
+    if (shot_n_ >= shots_.size() || shot_voxel_n_ + n > shot_voxels_.size()) {
+      ++counters_.observe_overflow;
+      i = j;
+      continue;
+    }
+    Shot& shot = shots_[shot_n_++];
+    shot = Shot{};
+    shot.position = observe_pairs_[i].position;
+    const Eigen::Vector3d q = positionEnuM(shot.position);
+    shot.pose = aimCamera(config_.camera, q, map::centerOf(voxels_[static_cast<std::size_t>(observe_pairs_[i].voxel)].index, res_m_));
+    shot.member_begin = static_cast<std::int32_t>(shot_member_n_);
+    shot.member_count = 0;
+    shot.voxel_begin = static_cast<std::int32_t>(shot_voxel_n_);
+    for (std::size_t k = i; k < j; ++k) {
+      if (k > i && observe_pairs_[k].voxel == observe_pairs_[k - 1].voxel) continue;
+      shot_voxels_[shot_voxel_n_++] = observe_pairs_[k].voxel;
+    }
+    shot.voxel_count = static_cast<std::int32_t>(shot_voxel_n_) - shot.voxel_begin;
+    shot.observe = true;
+    ++counters_.observe_shots;
+    i = j;
   }
 }
 

@@ -110,6 +110,22 @@ struct CandidateConfig {
   std::size_t max_shots = 1 << 16;
   std::size_t max_shot_members = 0;   // 2 * (max_candidates + max_cover_pairs)
   std::size_t max_cells_per_face = 1 << 14;  // cone/band cells examined per face
+  // Observation stops (covering variant only; observe_per_voxel 0 turns them off). A BN voxel with
+  // no candidate because the space in front of a face is unmapped (a target cell there, at the
+  // band's middle, end or start, has unknown but no occupied voxels within the clearance) gets up to
+  // observe_per_voxel LiDAR observation positions: voxel centres known free with clearance, at
+  // observe_ranges_m from the target, the ray to it within +-observe_max_elevation_rad of the
+  // horizontal (an upright VLP-16 sees +-15 deg), through no occupied voxel, and going on to a known
+  // occupied voxel or the ground (ground_z_m) within observe_range_m of the sensor: a scan from
+  // there returns along that ray and so maps the target cell. Positions in the observed set given
+  // to begin() are not offered again (each is flown once).
+  std::int32_t observe_per_voxel = 0;
+  std::int32_t observe_max_voxels = 32;  // per run, the voxels nearest the vehicle first
+  double observe_max_elevation_rad = degToRad(10.0);
+  double observe_ranges_m[3] = {5.0, 8.0, 11.0};
+  double observe_range_m = 60.0;
+  double ground_z_m = 0.0;
+  std::size_t max_observations = 0;  // (position, voxel) pairs: max_voxels * observe_per_voxel
 };
 
 // The configuration with every derived capacity (the 0s above) filled in and limits applied.
@@ -160,6 +176,7 @@ struct Shot {
   std::int32_t member_count = 0;
   std::int32_t voxel_begin = 0;   // shotVoxels(): distinct voxel indices
   std::int32_t voxel_count = 0;
+  bool observe = false;           // an observation stop: no picture, its voxels get mapped from there
 };
 
 struct CandidateCounters {
@@ -175,6 +192,9 @@ struct CandidateCounters {
   std::uint64_t uninspectable_voxels = 0;
   std::uint64_t cover_pairs = 0;
   std::uint64_t shots = 0;
+  std::uint64_t observe_voxels = 0;     // uninspectable voxels given observation positions
+  std::uint64_t observe_shots = 0;      // observation stops (one per distinct position)
+  std::uint64_t observe_overflow = 0;
   // Overflow (rejected and counted):
   std::uint64_t voxels_truncated = 0;   // the BN query filled max_voxels (more may exist)
   std::uint64_t faces_overflow = 0;
@@ -185,7 +205,7 @@ struct CandidateCounters {
   std::uint64_t shots_overflow = 0;
 };
 
-enum class GeneratorPhase : std::uint8_t { kIdle = 0, kCandidates, kCoverage, kShots, kDone };
+enum class GeneratorPhase : std::uint8_t { kIdle = 0, kCandidates, kCoverage, kShots, kObserve, kDone };
 enum class BeginStatus : std::uint8_t { kOk = 0, kResolutionMismatch, kBadConfig };
 
 class ViewpointGenerator {
@@ -194,7 +214,9 @@ class ViewpointGenerator {
 
   const CandidateConfig& config() const { return config_; }
   // Snapshot of the BN voxels (within the horizon of the vehicle); forgets the previous run.
-  BeginStatus begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist = nullptr);
+  // observed: positions already flown to as observation stops (not offered again).
+  BeginStatus begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist = nullptr,
+                    const KeySet* observed = nullptr);
   // Works until the budget is exhausted or the run is done (then returns kDone). Charges one work
   // unit per cell examined and per occupancy lookup; polls the budget before each voxel / position.
   GeneratorPhase step(exec::Budget& budget);
@@ -242,6 +264,15 @@ class ViewpointGenerator {
   bool prepareShots();
   void shotsForPosition(std::size_t p);
   void finishShots();
+  void orderObservations();
+  void observeVoxel(std::size_t v);
+  void finishObservations();
+  // Occupied / unknown voxels meeting the clearance ball at p (like SemanticMap::isKnownFree).
+  void clearanceState(const Eigen::Vector3d& p, int& occupied, int& unknown);
+  bool rayOpen(const Eigen::Vector3d& from, const Eigen::Vector3d& to);       // no occupied voxel on it
+  bool rayReturns(const Eigen::Vector3d& from, const Eigen::Vector3d& dir, double range_m);  // meets a surface
+  // The LiDAR at sensor maps target: in its field, through no occupied voxel, returning beyond.
+  bool observes(const Eigen::Vector3d& sensor, const Eigen::Vector3d& target);
   // Position table.
   std::int32_t lookupPosition(PositionKey key) const;
   std::int32_t insertPosition(map::VoxelIndex index, PositionKey key);
@@ -257,6 +288,7 @@ class ViewpointGenerator {
   double res_m_ = 1.0;
   const map::SemanticMap* map_ = nullptr;
   const ViewpointBlacklist* blacklist_ = nullptr;
+  const KeySet* observed_ = nullptr;
   GeneratorPhase phase_ = GeneratorPhase::kIdle;
   std::size_t cursor_ = 0;
   std::uint64_t work_ = 0;
@@ -291,6 +323,17 @@ class ViewpointGenerator {
   std::vector<std::int32_t> group_;           // pairs of one position
   std::vector<std::uint8_t> assigned_;
   std::vector<std::int32_t> stamp_;           // per voxel, for distinct voxel lists
+  struct ObservePair {
+    std::int32_t position;
+    std::int32_t voxel;
+  };
+  std::vector<ObservePair> observe_pairs_;
+  std::size_t observe_n_ = 0;
+  std::vector<std::int32_t> observe_chosen_;  // distinct positions chosen this run (tried first: shared stops)
+  std::size_t observe_chosen_n_ = 0;
+  std::vector<std::int32_t> observe_order_;  // uninspectable voxels, nearest the vehicle first
+  std::size_t observe_order_n_ = 0;
+  Eigen::Vector3d vehicle_enu_m_ = Eigen::Vector3d::Zero();
   CandidateCounters counters_;
 };
 

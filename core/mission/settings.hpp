@@ -22,6 +22,10 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.candidates.margin_fov_rad += p.mission.capture_yaw_tolerance_deg * (3.14159265358979323846 / 180.0);
   s.candidates.horizon_m = p.planner.horizon_m;
   s.candidates.max_voxels = p.planner.max_voxels;
+  s.candidates.observe_per_voxel = static_cast<std::int32_t>(p.planner.observe_per_voxel);
+  s.candidates.observe_max_voxels = static_cast<std::int32_t>(p.planner.observe_max_voxels);
+  s.candidates.observe_max_elevation_rad = p.planner.observe_max_elevation_deg * (3.14159265358979323846 / 180.0);
+  s.candidates.ground_z_m = p.map.ground_height_m;
   s.book = inspect::bookConfigFromParams(p);
   s.max_gtsp_vertices = static_cast<std::int32_t>(p.planner.max_gtsp_vertices);
   s.stop_cost_m = p.planner.stop_cost_s * p.vehicle.max_speed_m_s;

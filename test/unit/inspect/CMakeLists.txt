@@ -1,2 +1,2 @@
 gatsbi_test(inspect_view_test SOURCES view_test.cpp camera_test.cpp LIBS gatsbi_inspect gatsbi_config)
-gatsbi_test(inspect_planning_test SOURCES viewpoints_test.cpp bookkeeping_test.cpp gtsp_builder_test.cpp LIBS gatsbi_inspect gatsbi_alloc_counter)
+gatsbi_test(inspect_planning_test SOURCES viewpoints_test.cpp observations_test.cpp bookkeeping_test.cpp gtsp_builder_test.cpp LIBS gatsbi_inspect gatsbi_alloc_counter)
