@@ -49,12 +49,6 @@ constexpr std::int32_t kFrontierPlansPerStep = 4;
 // Quarter turns in place before a frontier search counts as having found nothing.
 constexpr std::int32_t kLookTurns = 4;
 
-double yawTowards(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double fallback) {
-  const Eigen::Vector3d d = to - from;
-  if (std::hypot(d.x(), d.y()) < 1e-6) return fallback;
-  return std::atan2(d.y(), d.x());
-}
-
 }  // namespace
 
 std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m) {
@@ -126,7 +120,10 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
       escaping_(leg_planner_, checker_),
       book_(settings.book),
       blacklist_(1 << 14),
-      frontier_tried_(1 << 15) {
+      frontier_tried_(1 << 15),
+      struck_(1 << 14),
+      observed_(1 << 14) {
+  breadcrumbs_.resize(std::max<std::size_t>(settings.breadcrumb_capacity, 2));
   viewpoint_scratch_.resize(static_cast<std::size_t>(capacityFor(settings).max_vertices));
   tour_.reserve(viewpoint_scratch_.size());
   tour_faces_.reserve(viewpoint_scratch_.size() * 8);
@@ -154,6 +151,14 @@ void InspectionPlanner::observeVehicle(const VehicleView& v) {
   bounds_max_enu_m_ = Eigen::Vector3d(v.home_enu_m.x() + rad, v.home_enu_m.y() + rad, v.home_enu_m.z() + settings_.geofence_max_altitude_m);
   if (mission_start_s_ < 0) mission_start_s_ = v.t_s;
   flown_.add(v.position_enu_m);
+  if (!v.position_enu_m.allFinite()) return;
+  const std::size_t cap = breadcrumbs_.size();
+  const std::size_t last = (crumb_head_ + cap - 1) % cap;
+  if (crumb_count_ == 0 || (breadcrumbs_[last] - v.position_enu_m).squaredNorm() >= 1.0) {
+    breadcrumbs_[crumb_head_] = v.position_enu_m;
+    crumb_head_ = (crumb_head_ + 1) % cap;
+    crumb_count_ = std::min(crumb_count_ + 1, cap);
+  }
 }
 
 LegRequest InspectionPlanner::nextLeg(const VehicleView& vehicle, Leg& out) {
@@ -218,8 +223,12 @@ void InspectionPlanner::processCaptures(exec::Budget& budget) {
       }
       // Why not: the rule's first failing condition for the planned face, from where it was taken.
       const inspect::ViewCheck c = inspect::checkFaceView(settings_.book.view, map_.resolutionM(), face, shot.position_enu_m, shot.axis_enu, occupied);
-      if (map_.label(face.voxel) != map::Label::kInfraUninspected || occupied(map::neighbour(face.voxel, static_cast<int>(face.face)))) {
-        ++counters_.missed_other;  // no longer BN, or the face no longer exposed
+      const map::Label now = map_.label(face.voxel);
+      if (now != map::Label::kInfraUninspected || occupied(map::neighbour(face.voxel, static_cast<int>(face.face)))) {
+        ++counters_.missed_other;  // no longer BN, or the face no longer exposed:
+        if (now == map::Label::kInfraInspected) ++counters_.missed_already;                       // an earlier picture did it
+        else if (now == map::Label::kFree || now == map::Label::kUnknown) ++counters_.missed_vanished;  // the voxel is no longer occupied
+        else if (now == map::Label::kInfraUninspected) ++counters_.missed_covered;                // its face's neighbour is now occupied
         continue;
       }
       switch (c.verdict) {
@@ -325,7 +334,7 @@ void InspectionPlanner::beginIteration(bool frontier) {
     return;
   }
   map_.setVehiclePosition(vehicle_.position_enu_m);
-  if (generator_.begin(map_, vehicle_.position_enu_m, &blacklist_) != inspect::BeginStatus::kOk) {
+  if (generator_.begin(map_, vehicle_.position_enu_m, &blacklist_, &observed_) != inspect::BeginStatus::kOk) {
     ++counters_.build_failures;
     finish("viewpoint generator refused its configuration");
     return;
@@ -438,7 +447,13 @@ void InspectionPlanner::loadTour() {
     s.position_enu_m = vp.position_enu_m;
     s.pose = vp.pose;
     s.key = vp.position_key;
+    s.observe = vp.observe;
     s.voxel_begin = static_cast<std::int32_t>(tour_faces_.size());
+    const auto gen_voxels = generator_.voxels();
+    for (const std::int32_t v : vp.observed_voxels) {  // observation stops: the voxels they map
+      if (v < 0 || static_cast<std::size_t>(v) >= gen_voxels.size()) continue;
+      if (tour_faces_.size() < tour_faces_.capacity()) tour_faces_.push_back(inspect::FaceRef{gen_voxels[static_cast<std::size_t>(v)].index, map::Face{}});
+    }
     for (const std::int32_t p : vp.pairs) {
       if (p < 0 || static_cast<std::size_t>(p) >= pairs.size()) continue;
       const std::int32_t f = pairs[static_cast<std::size_t>(p)].face;
@@ -489,6 +504,7 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
         if (!pending_leg_.push(toEigen(path[i]))) return false;
       }
       if (pending_leg_.point_count < 2) pending_leg_.push(goal);
+      stuck_count_ = 0;
       return true;
     }
   }
@@ -515,6 +531,16 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
   const TourStop& s = tour_[tour_next_++];
   if (planLegTo(s.position_enu_m, budget)) {
     served_faces_.clear();
+    if (s.observe) {
+      observed_.insert(s.key);
+      ++counters_.observe_legs;
+      pending_leg_.stop = Stop{};
+      pending_leg_.stop.position_enu_m = s.position_enu_m;
+      pending_leg_.stop.yaw_enu_rad = s.pose.yaw_enu_rad;
+      pending_leg_.stop.capture = false;
+      leg_ready_ = true;
+      return;
+    }
     for (std::int32_t i = 0; i < s.voxel_count; ++i) {
       const inspect::FaceRef& f = tour_faces_[static_cast<std::size_t>(s.voxel_begin + i)];
       if (map_.label(f.voxel) == map::Label::kInfraUninspected && served_faces_.size() < served_faces_.capacity()) served_faces_.push_back(f);
@@ -526,8 +552,58 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
     leg_ready_ = true;
     return;
   }
-  if (s.key != 0) blacklist_.add(s.key);
-  ++counters_.blacklisted;
+  if (blameGoal(s.key)) {
+    if (s.key != 0) blacklist_.add(s.key);
+    ++counters_.blacklisted;
+  }
+  if (stuck_count_ >= settings_.stuck_failures && planRetreat()) {
+    tour_next_ = tour_.size();  // replan from where the retreat ends
+  }
+}
+
+bool InspectionPlanner::blameGoal(inspect::PositionKey key) {
+  const motion::PlanStatus st = counters_.last_leg_failure;
+  const bool out_of_budget = st == motion::PlanStatus::kNoPathWithinBudget || st == motion::PlanStatus::kPoolExhausted;
+  if (!out_of_budget) return true;  // the goal itself is blocked, unknown or outside
+  if ((vehicle_.position_enu_m - stuck_origin_).norm() > 1.0) {
+    stuck_origin_ = vehicle_.position_enu_m;
+    stuck_count_ = 0;
+  }
+  ++stuck_count_;
+  if (key == 0 || struck_.contains(key)) return true;  // failed from another place before
+  struck_.insert(key);
+  ++counters_.budget_strikes;
+  return false;
+}
+
+bool InspectionPlanner::planRetreat() {
+  stuck_count_ = 0;
+  const Eigen::Vector3d here = vehicle_.position_enu_m;
+  pending_leg_.point_count = 0;
+  pending_leg_.push(here);
+  const std::size_t cap = breadcrumbs_.size();
+  Eigen::Vector3d prev = here;
+  for (std::size_t n = 1; n <= crumb_count_ && pending_leg_.point_count < kMaxLegPoints; ++n) {
+    const Eigen::Vector3d& c = breadcrumbs_[(crumb_head_ + cap - n) % cap];
+    // Flown space is free in the snapshot; a crumb outside it, or a segment the map now blocks
+    // (something was seen there since), ends the retreat.
+    if (!checker_.prepared() || !checker_.bounds().contains(toMotion(c)) || !checker_.segmentFree(toMotion(prev), toMotion(c))) break;
+    pending_leg_.push(c);
+    prev = c;
+    if ((c - here).norm() >= settings_.retreat_m) break;
+  }
+  if ((prev - here).norm() < 2.0) {
+    pending_leg_.point_count = 0;
+    return false;  // nowhere to go back to
+  }
+  pending_leg_.stop = Stop{};
+  pending_leg_.stop.position_enu_m = prev;
+  pending_leg_.stop.yaw_enu_rad = vehicle_.yaw_enu_rad;
+  pending_leg_.stop.capture = false;
+  served_faces_.clear();
+  leg_ready_ = true;
+  ++counters_.retreats;
+  return true;
 }
 
 void InspectionPlanner::stepFrontier(exec::Budget& budget) {
@@ -739,6 +815,14 @@ void InspectionPlanner::stepHome(exec::Budget& budget) {
     pending_leg_.stop.capture = false;
     going_home_ = true;
     leg_ready_ = true;
+    return;
+  }
+  // No way home from here within the budget: back along the track and try again from there (a
+  // few times; then the executive lands where it is, as before).
+  const motion::PlanStatus st = counters_.last_leg_failure;
+  if ((st == motion::PlanStatus::kNoPathWithinBudget || st == motion::PlanStatus::kPoolExhausted) && home_retreats_ < 4 && planRetreat()) {
+    ++home_retreats_;
+    stage_ = Stage::kHome;
   }
 }
 
@@ -747,12 +831,12 @@ std::size_t InspectionPlanner::describe(std::span<char> out) const {
   const int n = std::snprintf(
       out.data(), out.size(),
       "stage=%.*s iterations=%llu legs=%llu frontier_legs=%llu skipped=%llu blacklisted=%llu lazy_updates=%llu "
-      "leg_failures=%llu captures=%llu booked_faces=%llu uninspectable=%zu finish=\"%s\"",
+      "leg_failures=%llu retreats=%llu captures=%llu booked_faces=%llu uninspectable=%zu finish=\"%s\"",
       static_cast<int>(toString(stage_).size()), toString(stage_).data(), static_cast<unsigned long long>(counters_.iterations),
       static_cast<unsigned long long>(counters_.legs), static_cast<unsigned long long>(counters_.frontier_legs),
       static_cast<unsigned long long>(counters_.viewpoints_skipped), static_cast<unsigned long long>(counters_.blacklisted),
       static_cast<unsigned long long>(counters_.lazy_updates), static_cast<unsigned long long>(counters_.leg_plan_failures),
-      static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
+      static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
       uninspectable_.size(), finish_reason_.c_str());
   return n < 0 ? 0 : std::min(static_cast<std::size_t>(n), out.size() - 1);
 }

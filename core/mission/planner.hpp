@@ -78,6 +78,14 @@ struct PlannerSettings {
   std::int32_t max_frontier_targets = 256;  // examined per search, nearest first
   std::size_t flown_capacity = 1 << 16;
   std::size_t max_uninspectable = 1 << 14;
+  // A vehicle from which leg plans keep running out of budget is in a pocket the sampler cannot
+  // leave (an arch's spandrel bay, a gap between columns): after stuck_failures such failures in a
+  // row it flies back along its own track (breadcrumbs every metre, flown hence free) until it is
+  // retreat_m in a straight line from where it got stuck, and replans there. A stop that failed
+  // only for lack of budget is blacklisted only once it has also failed from another place.
+  std::int32_t stuck_failures = 3;
+  double retreat_m = 10.0;
+  std::size_t breadcrumb_capacity = 1024;
 };
 
 enum class Stage : std::uint8_t {
@@ -130,7 +138,13 @@ struct PlannerCounters {
   // Planned voxels the picture missed, by the rule's first failing condition for the voxel's best
   // face (against the map, with the pose the picture was actually taken from).
   std::uint64_t missed_distance = 0, missed_cone = 0, missed_fov = 0, missed_occluded = 0, missed_other = 0;
-  std::uint64_t planned_voxels_hit = 0;   // of which inspected by the picture taken there              // legs that began by leaving a blocked start
+  // missed_other split: already BI (an earlier picture), vanished (now free or unknown), covered (the face's
+  // neighbour is occupied now); the rest of missed_other became an obstacle.
+  std::uint64_t missed_already = 0, missed_vanished = 0, missed_covered = 0;
+  std::uint64_t planned_voxels_hit = 0;   // of which inspected by the picture taken there
+  std::uint64_t observe_legs = 0;         // legs to observation stops (no picture)
+  std::uint64_t retreats = 0;             // legs back along the track out of a pocket (stuck_failures)
+  std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
   motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed
   motion::LazyOutcome last_lazy = motion::LazyOutcome::kAccepted;
 };
@@ -192,6 +206,7 @@ class InspectionPlanner final : public LegSource {
     std::int32_t voxel_begin = 0;   // planned faces in tour_faces_
     std::int32_t voxel_count = 0;
     inspect::PositionKey key = 0;
+    bool observe = false;  // an observation stop: fly there, no picture (its voxels get mapped)
   };
 
   void beginIteration(bool frontier);
@@ -208,6 +223,10 @@ class InspectionPlanner final : public LegSource {
   // Plans vehicle -> goal into pending_leg_ (true on success).
   bool planLegTo(const Eigen::Vector3d& goal, exec::Budget& budget);
   bool stopStillUseful(const TourStop& s) const;
+  // A leg plan failed: counts towards being stuck; true when the goal is to blame (blacklist it).
+  bool blameGoal(inspect::PositionKey key);
+  // Back along the breadcrumbs (see PlannerSettings::stuck_failures) into pending_leg_.
+  bool planRetreat();
   void finish(std::string_view reason);
   bool inBounds(const Eigen::Vector3d& p) const;
 
@@ -263,6 +282,13 @@ class InspectionPlanner final : public LegSource {
   std::vector<inspect::FaceRef> served_faces_;  // planned faces (of BN voxels) of the stop being flown to
   // Each queued capture's planned faces (served_faces_ when it was taken), in queue order.
   std::vector<inspect::FaceRef> capture_planned_;
+  inspect::KeySet struck_;
+  inspect::KeySet observed_;                     // observation stops already flown to                       // stops that failed once for lack of budget
+  std::vector<Eigen::Vector3d> breadcrumbs_;     // ring: positions flown, >= 1 m apart
+  std::size_t crumb_head_ = 0, crumb_count_ = 0;
+  std::int32_t stuck_count_ = 0;
+  std::int32_t home_retreats_ = 0;
+  Eigen::Vector3d stuck_origin_ = Eigen::Vector3d::Constant(1e9);
   std::vector<std::uint32_t> capture_planned_n_;  // per capture_queue_ slot
   std::size_t capture_planned_used_ = 0;
 };

@@ -357,7 +357,6 @@ int main(int argc, char** argv) {
     return 1;
   }
   const sitl::Vec3 home = scene->home_enu_m;
-  const sitl::Vec3 takeoff = home + sitl::Vec3(0, 0, params.vehicle.takeoff_altitude_m);
 
   // --- baselines planned before take-off (and the oracle's distance for every planner) ---
   const auto plan_t0 = std::chrono::steady_clock::now();
@@ -687,8 +686,11 @@ int main(int argc, char** argv) {
       << ", \"planned_voxels\": " << pl->counters().planned_voxels << ", \"planned_voxels_hit\": " << pl->counters().planned_voxels_hit
       << ", \"planned_missed\": {\"distance\": " << pl->counters().missed_distance << ", \"cone\": " << pl->counters().missed_cone
       << ", \"fov\": " << pl->counters().missed_fov << ", \"occluded\": " << pl->counters().missed_occluded
-      << ", \"other\": " << pl->counters().missed_other << "}"
-      << ", \"escapes\": " << pl->counters().escapes << ", \"skipped\": " << pl->counters().viewpoints_skipped
+      << ", \"other\": " << pl->counters().missed_other << ", \"other_already_inspected\": " << pl->counters().missed_already
+      << ", \"other_vanished\": " << pl->counters().missed_vanished << ", \"other_face_covered\": " << pl->counters().missed_covered << "}"
+      << ", \"escapes\": " << pl->counters().escapes << ", \"retreats\": " << pl->counters().retreats
+      << ", \"observe_legs\": " << pl->counters().observe_legs
+      << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"skipped\": " << pl->counters().viewpoints_skipped
       << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure))
       << ", \"last_lazy\": " << jsonString(motion::toString(pl->counters().last_lazy)) << ", \"iterations\": [";
     const auto its = pl->iterations();
