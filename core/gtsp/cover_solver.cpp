@@ -39,6 +39,22 @@ void CoverSolver::poll() {
   budget_->charge(work_ - charged_);
   charged_ = work_;
   stop_ = budget_->exhausted();
+  double f = 0.0;
+  if (span_work_ > 0) f = static_cast<double>(budget_->workUsed() - start_work_) / static_cast<double>(span_work_);
+  if (span_us_ > 0) {
+    const double ft = static_cast<double>(budget_->clock()->nowUs() - start_us_) / static_cast<double>(span_us_);
+    f = std::max(f, ft);
+  }
+  progress_ = std::clamp(f, 0.0, 1.0);
+}
+
+double CoverSolver::temperature() const {
+  // Solver's schedule: accept_temperature x the mean edge of the best tour, falling
+  // geometrically to accept_temperature_end of it as the budget runs out.
+  const double t0 = config_.accept_temperature * best_cost_ / best_len_;
+  if (config_.accept_temperature_end <= 0.0 || config_.accept_temperature_end >= 1.0) return t0;
+  const double f = span_work_ == 0 && span_us_ == 0 ? 0.5 : progress_;
+  return t0 * std::pow(config_.accept_temperature_end, f);
 }
 
 Status CoverSolver::load(const Instance& instance) {
@@ -329,6 +345,21 @@ void CoverSolver::localSearch() {
 void CoverSolver::perturb() {
   const std::int32_t movable = len_ - (start_ != kNoVertex ? 1 : 0);
   if (movable <= 0) return;
+  if (len_ >= 8 && config_.cover_double_bridge > 0.0 && rng_.unit() < config_.cover_double_bridge) {
+    // Segment exchange (double bridge) ... a | B | C | d ... -> ... a | C | B | d ..., sizes as
+    // in Solver; the start vertex may move inside the tour (the tour is exported from it).
+    const std::int32_t cap = std::max(1, static_cast<std::int32_t>(config_.bridge_fraction * ((len_ - 2) / 2)));
+    const std::int32_t lb = 1 + rng_.below(cap), lc = 1 + rng_.below(cap);
+    const std::int32_t s0 = rng_.below(len_);
+    for (std::int32_t t = 0; t < lb + lc; ++t) tmp_[static_cast<std::size_t>(t)] = at(s0 + t);
+    std::int32_t w = 0;
+    for (std::int32_t t = 0; t < lc; ++t) seq_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(lb + t)];
+    for (std::int32_t t = 0; t < lb; ++t) seq_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(t)];
+    for (std::int32_t t = 0; t < lb + lc; ++t) pos_[static_cast<std::size_t>(at(s0 + t))] = wrap(s0 + t);
+    work_ += static_cast<std::uint64_t>(lb + lc);
+    cost_ = recomputeCost();
+    return;
+  }
   const std::int32_t cap = std::max(1, std::min(config_.max_removal, static_cast<std::int32_t>(config_.removal_fraction * len_)));
   const std::int32_t r = std::min(movable, 1 + rng_.below(cap));
   for (std::int32_t t = 0; t < r; ++t) {
@@ -413,6 +444,14 @@ SolveResult CoverSolver::solve(exec::Budget& budget) {
   }
   budget_ = &budget;
   stop_ = false;
+  start_work_ = budget.workUsed();
+  span_work_ = budget.workLimit() == exec::Budget::kNoWorkLimit ? 0 : budget.workLeft();
+  span_us_ = 0;
+  if (budget.hasDeadline()) {
+    start_us_ = budget.clock()->nowUs();
+    span_us_ = std::max<exec::TimeUs>(budget.deadlineUs() - start_us_, 1);
+  }
+  progress_ = 0.0;
   const std::uint64_t work_at_start = work_;
   charged_ = work_;
   const bool had_tour = has_tour_;
@@ -447,7 +486,7 @@ SolveResult CoverSolver::solve(exec::Budget& budget) {
     if (cost_ < best_cost_ - eps_) saveBest();
     bool accept = cost_ < acc_cost_ + eps_;
     if (!accept && config_.accept_temperature > 0.0 && best_len_ > 0) {
-      const double t = config_.accept_temperature * best_cost_ / best_len_;
+      const double t = config_.cover_anneal ? temperature() : config_.accept_temperature * best_cost_ / best_len_;
       accept = rng_.unit() < std::exp(-(cost_ - acc_cost_) / t);
     }
     if (accept) {

@@ -7,7 +7,8 @@
 //     insertion cost per newly covered cluster, at its cheapest position;
 //   local search: drop redundant vertices, replace a vertex by one that covers what only it
 //     covers (at that vertex's best position), move a vertex, 2-opt (asymmetric-exact);
-//   perturbation: remove a few random vertices, repair; accept like Solver.
+//   perturbation: a segment exchange (double bridge, as in Solver) or the removal of a few
+//     random vertices and a repair; accept like Solver (annealed with the budget used).
 // Budget, determinism, warm start and memory rules are those of Solver (see solver.hpp).
 #include <cstdint>
 #include <span>
@@ -102,6 +103,13 @@ class CoverSolver final : public TourSolver {
   std::uint64_t charged_ = 0;
   bool stop_ = false;
   std::uint64_t iterations_ = 0;
+  // Annealing as in Solver: the fraction of this call's budget used.
+  std::uint64_t start_work_ = 0;
+  std::uint64_t span_work_ = 0;
+  exec::TimeUs start_us_ = 0;
+  exec::TimeUs span_us_ = 0;
+  double progress_ = 0.0;
+  double temperature() const;
 };
 
 }  // namespace gatsbi::gtsp

@@ -155,6 +155,7 @@ Status Solver::load(const Instance& instance) {
   instance_ = &instance;
   iterations_ = 0;
   since_best_ = 0;
+  since_restart_ = 0;
   len_ = 0;
   q_head_ = 0;
   q_size_ = 0;
@@ -316,7 +317,7 @@ void Solver::pushAround(std::int32_t p) {
   push(order_[static_cast<std::size_t>(wrap(p + 1))]);
 }
 
-void Solver::construct() {
+void Solver::buildTour() {
   // Cheapest insertion of the clusters in a random order, then exact vertex choice (CO).
   len_ = 0;
   std::fill(pos_.begin(), pos_.begin() + m_, -1);
@@ -338,6 +339,10 @@ void Solver::construct() {
   recomputePrefix();
   clusterOptimise();
   for (std::int32_t c = 0; c < m_; ++c) push(c);
+}
+
+void Solver::construct() {
+  buildTour();
   std::copy(order_.begin(), order_.begin() + m_, acc_order_.begin());
   std::copy(choice_.begin(), choice_.begin() + m_, acc_choice_.begin());
   acc_cost_ = cost_;
@@ -523,6 +528,15 @@ bool Solver::tryOrOpt(std::int32_t c) {
   return true;
 }
 
+void Solver::exchangeSegments(std::int32_t s0, std::int32_t lb, std::int32_t lc) {
+  // Positions s0 .. s0+lb-1 (B) and the lc after them (C) become C then B.
+  for (std::int32_t t = 0; t < lb + lc; ++t) tmp_[static_cast<std::size_t>(t)] = order_[static_cast<std::size_t>(wrap(s0 + t))];
+  std::int32_t w = 0;
+  for (std::int32_t t = 0; t < lc; ++t) order_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(lb + t)];
+  for (std::int32_t t = 0; t < lb; ++t) order_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(t)];
+  for (std::int32_t t = 0; t < lb + lc; ++t) pos_[static_cast<std::size_t>(order_[static_cast<std::size_t>(wrap(s0 + t))])] = wrap(s0 + t);
+}
+
 bool Solver::clusterOptimise() {
   if (len_ != m_ || len_ < 2) return false;
   const std::int32_t p0 = pos_[static_cast<std::size_t>(smallest_cluster_)];
@@ -603,15 +617,19 @@ void Solver::localSearch() {
 }
 
 void Solver::perturb() {
+  // A segment exchange with probability double_bridge, else one of the three removals.
   if (config_.double_bridge > 0.0 && len_ >= 8 && rng_.unit() < config_.double_bridge) {
     doubleBridge();
     return;
   }
+  removeClusters(rng_.below(3));
+}
+
+void Solver::removeClusters(std::int32_t kind) {
   const std::int32_t max_remove =
       std::max(2, std::min(config_.max_removal, static_cast<std::int32_t>(config_.removal_fraction * m_)));
   const std::int32_t r = std::min(m_ - 1, 1 + rng_.below(max_remove));
   std::int32_t count = 0;
-  const std::int32_t kind = rng_.below(3);
   if (kind == 0) {
     // Random clusters.
     while (count < r) {
@@ -665,16 +683,13 @@ void Solver::perturb() {
 }
 
 void Solver::doubleBridge() {
-  // Segment exchange (a local double bridge): ... a | B | C | d ... becomes ... a | C | B | d ...
-  // with B and C each 1..max_removal/2 clusters, then the local search repairs the junctions.
-  const std::int32_t cap = std::max(1, std::min(config_.max_removal / 2, (len_ - 2) / 2));
+  // Segment exchange (a double bridge): ... a | B | C | d ... becomes ... a | C | B | d ... with B
+  // and C each 1..bridge_fraction * (len - 2) / 2 clusters (up to half the tour each), then the
+  // local search repairs the junctions.
+  const std::int32_t cap = std::max(1, static_cast<std::int32_t>(config_.bridge_fraction * ((len_ - 2) / 2)));
   const std::int32_t lb = 1 + rng_.below(cap), lc = 1 + rng_.below(cap);
   const std::int32_t s0 = rng_.below(len_);
-  for (std::int32_t t = 0; t < lb + lc; ++t) tmp_[static_cast<std::size_t>(t)] = order_[static_cast<std::size_t>(wrap(s0 + t))];
-  std::int32_t w = 0;
-  for (std::int32_t t = 0; t < lc; ++t) order_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(lb + t)];
-  for (std::int32_t t = 0; t < lb; ++t) order_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(t)];
-  for (std::int32_t t = 0; t < lb + lc; ++t) pos_[static_cast<std::size_t>(order_[static_cast<std::size_t>(wrap(s0 + t))])] = wrap(s0 + t);
+  exchangeSegments(s0, lb, lc);
   pushAround(s0);
   pushAround(s0 + lc);
   pushAround(s0 + lb + lc);
@@ -801,14 +816,34 @@ SolveResult Solver::solve(exec::Budget& budget) {
     // A tour of cost 0 cannot be improved (costs are non-negative).
     while (best_cost_ > 0.0 && !shouldStop()) {
       ++iterations_;
+      if (config_.restart_after_per_cluster > 0.0 && since_restart_ > config_.restart_after_per_cluster * m_) {
+        // Stuck: a fresh construction (new random insertion order) becomes the accepted tour;
+        // the best tour is kept.
+        since_restart_ = 0;
+        buildTour();
+        localSearch();
+        cost_ = recomputeCost();
+        if (cost_ < best_cost_ - eps_) saveBest();
+        std::copy(order_.begin(), order_.begin() + m_, acc_order_.begin());
+        std::copy(choice_.begin(), choice_.begin() + m_, acc_choice_.begin());
+        acc_cost_ = cost_;
+        while (q_size_ > 0) {
+          queued_[static_cast<std::size_t>(queue_[static_cast<std::size_t>(q_head_)])] = 0;
+          q_head_ = (q_head_ + 1) % m_;
+          --q_size_;
+        }
+        continue;
+      }
       perturb();
       localSearch();
       cost_ = recomputeCost();
       if (cost_ < best_cost_ - eps_) {
         saveBest();
         since_best_ = 0;
+        since_restart_ = 0;
       } else {
         ++since_best_;
+        ++since_restart_;
       }
       bool accept = cost_ < acc_cost_ + eps_;
       if (!accept && config_.accept_temperature > 0.0) {

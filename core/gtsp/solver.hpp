@@ -7,9 +7,10 @@
 //   - 2-opt on the cluster sequence (exact deltas for asymmetric costs via prefix sums),
 //   - Or-opt of short segments,
 //   - cluster optimisation "CO" (exact shortest cycle through the fixed cluster order, DP),
-// all restricted to k-nearest-cluster candidate lists with don't-look bits. Some perturbations are
-// segment exchanges (local double bridges) instead; acceptance is simulated annealing whose
-// temperature falls with the fraction of the call's budget used.
+// all restricted to k-nearest-cluster candidate lists with don't-look bits. Half the perturbations
+// are segment exchanges (double bridges: two adjacent segments of up to half the tour each swap
+// places) instead; acceptance is simulated annealing whose temperature falls with the fraction of
+// the call's budget used.
 //
 // Budget: solve() charges one work unit per edge-cost evaluation (in batches) and polls
 // exhausted() every kPollWorkUnits units; the same seed and work budget give the same tour.
@@ -46,10 +47,20 @@ struct SolverConfig {
   double accept_temperature_end = 0.01;
   // After this many iterations without a new best (times m), go back to the best tour.
   double reset_after_per_cluster = 0.0;
+  // After this many iterations without a new best (times m), restart the search from a fresh
+  // construction (the best tour is kept); 0 never restarts.
+  double restart_after_per_cluster = 20.0;
   bool or_opt = true;  // Or-opt moves of 2- and 3-cluster segments in the local search
-  // Probability that a perturbation is a segment exchange (local double bridge) of two adjacent
-  // segments of 1..max_removal/2 clusters each, instead of a removal and reinsertion.
+  // Probability that a perturbation is a segment exchange (a double bridge) of two adjacent
+  // segments (sizes: bridge_fraction), instead of a removal and reinsertion.
   double double_bridge = 0.5;
+  // Segment exchange sizes: each segment is 1..max(1, bridge_fraction * (m - 2) / 2) clusters
+  // (1 lets the two segments span the whole tour: a classic double bridge).
+  double bridge_fraction = 1.0;
+  // CoverSolver only: probability of a segment exchange (sizes: bridge_fraction) instead of a
+  // removal and repair, and whether its temperature follows Solver's schedule (else constant).
+  double cover_double_bridge = 0.5;
+  bool cover_anneal = true;
 };
 
 struct SolveResult {
@@ -103,6 +114,7 @@ class Solver final : public TourSolver {
   void buildNeighbours();
   void selectNeighbours(std::int32_t a);
   void construct();
+  void buildTour();
   double recomputeCost() const;
   void recomputePrefix();
   void rebuildPositions();
@@ -116,6 +128,7 @@ class Solver final : public TourSolver {
   bool tryReinsert(std::int32_t c);
   bool tryTwoOpt(std::int32_t c);
   bool tryOrOpt(std::int32_t c);
+  void exchangeSegments(std::int32_t s0, std::int32_t lb, std::int32_t lc);
   double twoOptDelta(std::int32_t s, std::int32_t len) const;
   void applyReverse(std::int32_t s, std::int32_t len);
   double segmentForward(std::int32_t s, std::int32_t e) const;
@@ -123,6 +136,7 @@ class Solver final : public TourSolver {
   bool clusterOptimise();
   void localSearch();
   void perturb();
+  void removeClusters(std::int32_t kind);  // 0 random, 1 a tour segment, 2 related clusters
   void doubleBridge();
   void push(std::int32_t c);
   void pushAround(std::int32_t p);
@@ -195,6 +209,7 @@ class Solver final : public TourSolver {
   double progress_ = 0.0;
   std::uint64_t iterations_ = 0;
   std::uint64_t since_best_ = 0;
+  std::uint64_t since_restart_ = 0;
 };
 
 }  // namespace gatsbi::gtsp

@@ -191,7 +191,9 @@ int runGtsp(const Args& args) {
   config.accept_temperature_end = std::atof(args.option("--temperature-end", std::to_string(config.accept_temperature_end)).c_str());
   config.or_opt = !args.flag("--no-or-opt");
   config.double_bridge = std::atof(args.option("--double-bridge", std::to_string(config.double_bridge)).c_str());
+  config.bridge_fraction = std::atof(args.option("--bridge-fraction", std::to_string(config.bridge_fraction)).c_str());
   config.reset_after_per_cluster = std::atof(args.option("--reset-after", std::to_string(config.reset_after_per_cluster)).c_str());
+  config.restart_after_per_cluster = std::atof(args.option("--restart-after", std::to_string(config.restart_after_per_cluster)).c_str());
   gtsp::Solver solver(config);
   linux_io::MonotonicClock clock;
 

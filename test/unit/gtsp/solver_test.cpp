@@ -84,6 +84,21 @@ TEST(GtspSolver, SmallLibraryInstancesReachTheBestKnownOnAWorkBudget) {
   }
 }
 
+TEST(GtspSolver, RestartsLeaveTheDeepBasinOf35ftv170) {
+  // Without restarts about half the seeds stayed at 1247 (3.5 % above 1205) for any budget; a
+  // fresh construction after 20 m iterations without a new best finds the best known for all.
+  Library lib("35ftv170", 256, 64);
+  ASSERT_TRUE(lib.ok);
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    Solver solver(config(256, 64, seed));
+    ASSERT_EQ(solver.load(lib.instance), Status::kOk);
+    exec::Budget budget = exec::Budget::work(60'000'000);  // ~0.12 s on an idle core
+    const SolveResult r = solver.solve(budget);
+    ASSERT_EQ(lib.instance.checkTour(r.tour), Status::kOk);
+    EXPECT_EQ(r.cost, lib.best_known) << "seed " << seed;
+  }
+}
+
 TEST(GtspSolver, NeverBelowTheBestKnownAndAlwaysFeasible) {
   // A tour shorter than the best known would mean a wrong distance rule.
   for (const auto& row : test::readBestKnown()) {
