@@ -141,9 +141,10 @@ bool PoseHistory::sensorPoseAt(double sensor_time_us, vlp16::RigidTransform& sen
 }
 
 MapScanSink::MapScanSink(const exec::Clock& clock, ScanCounterSink& counter, PoseHistory& poses, PointLabels* labels,
-                         std::size_t capacity_points)
-    : clock_(clock), counter_(counter), poses_(poses), labels_(labels), points_(capacity_points),
-      classes_(labels != nullptr ? capacity_points : 0) {}
+                         std::size_t capacity_points, double no_return_free_m)
+    : clock_(clock), counter_(counter), poses_(poses), labels_(labels),
+      no_return_free_m_(std::isfinite(no_return_free_m) && no_return_free_m > 0 ? no_return_free_m : 0.0), points_(capacity_points),
+      classes_(labels != nullptr || no_return_free_m_ > 0 ? capacity_points : 0) {}
 
 void MapScanSink::onScan(const vlp16::Scan& scan) {
   counter_.onScan(scan);
@@ -166,7 +167,23 @@ void MapScanSink::onScan(const vlp16::Scan& scan) {
     const auto w = to_world.apply({p.x_m, p.y_m, p.z_m});
     points_[i] = {static_cast<float>(w[0]), static_cast<float>(w[1]), static_cast<float>(w[2])};
   }
-  if (labels_ != nullptr) labels_->classify(scan.points.first(n), std::span<map::PointClass>(classes_).first(n));
+  if (labels_ != nullptr) {
+    labels_->classify(scan.points.first(n), std::span<map::PointClass>(classes_).first(n));
+  } else if (!classes_.empty()) {
+    std::fill(classes_.begin(), classes_.begin() + static_cast<std::ptrdiff_t>(n), map::PointClass::kUnknown);
+  }
+  if (no_return_free_m_ > 0) {
+    // The beam's direction from its laser and azimuth (the point itself sits at the sensor).
+    for (std::size_t i = 0; i < n; ++i) {
+      const vlp16::Point& p = scan.points[i];
+      if (p.distance_m != 0.0f) continue;
+      const vlp16::SensorXyz s = vlp16::sensorXyz(no_return_free_m_, p.laser_id, static_cast<double>(p.azimuth_deg) * 100.0);
+      const auto w = to_world.apply({s.x_m, s.y_m, s.z_m});
+      points_[i] = {static_cast<float>(w[0]), static_cast<float>(w[1]), static_cast<float>(w[2])};
+      classes_[i] = map::PointClass::kNoReturn;
+      ++counters_.no_return_points;
+    }
+  }
   origin_ = {to_world.translation_m[0], to_world.translation_m[1], to_world.translation_m[2]};
   size_ = n;
   pending_ = true;
@@ -177,7 +194,7 @@ map::ScanInput MapScanSink::pendingInput() const {
   map::ScanInput in;
   in.origin_enu_m = origin_;
   in.points_enu_m = std::span<const Eigen::Vector3f>(points_).first(size_);
-  if (labels_ != nullptr) in.classes = std::span<const map::PointClass>(classes_).first(size_);
+  if (!classes_.empty()) in.classes = std::span<const map::PointClass>(classes_).first(size_);
   return in;
 }
 

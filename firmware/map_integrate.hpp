@@ -116,13 +116,18 @@ struct MapSinkCounters {
   std::uint64_t no_pose = 0;           // no pose at the scan's end: not integrated
   std::uint64_t accepted = 0;          // handed to map_integrate
   std::uint64_t replaced = 0;          // a newer scan arrived before the pending one was integrated
+  std::uint64_t no_return_points = 0;  // beams with no return placed at lidar.no_return_free_m
 };
 
 // The lidar's scan sink: counts (ScanCounterSink), deskews (via the receiver), places in the world.
+// With no_return_free_m > 0 (lidar.no_return_free_m; the receiver must keep no-return channels) a
+// beam that returned nothing becomes a PointClass::kNoReturn point that far along the beam: the
+// map carves it free and occupies nothing. Without it, the sky a VLP-16 looks into beside a
+// structure stays unknown, and so does all space above the sensor's +15 deg.
 class MapScanSink final : public vlp16::ScanSink {
  public:
   MapScanSink(const exec::Clock& clock, ScanCounterSink& counter, PoseHistory& poses, PointLabels* labels,
-              std::size_t capacity_points);
+              std::size_t capacity_points, double no_return_free_m = 0.0);
   void onScan(const vlp16::Scan& scan) override;
 
   bool pending() const { return pending_; }
@@ -135,6 +140,7 @@ class MapScanSink final : public vlp16::ScanSink {
   ScanCounterSink& counter_;
   PoseHistory& poses_;
   PointLabels* labels_;
+  double no_return_free_m_ = 0.0;
   std::vector<Eigen::Vector3f> points_;
   std::vector<map::PointClass> classes_;
   std::size_t size_ = 0;

@@ -68,6 +68,13 @@ MissionConfig missionConfigFrom(const config::Params& p) {
 }
 }  // namespace
 
+// The map stream drops no-return channels unless lidar.no_return_free_m asks for them.
+vlp16::ReceiverConfig receiverConfigFrom(const config::Params& p) {
+  vlp16::ReceiverConfig c;
+  c.decode.keep_no_return = p.lidar.no_return_free_m > 0;
+  return c;
+}
+
 map::MapConfig mapConfigFrom(const config::Params& p) {
   map::MapConfig c;
   c.resolution_m = p.map.resolution_m;
@@ -134,8 +141,8 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
       mission_(missionConfigFrom(params), link_, &writer_, io.echo_events),
       mission_task_(io.clock, mission_),
       poses_(lidarMountInBody(params.lidar)),
-      map_sink_(io.clock, scan_sink_, poses_, io.point_labels, vlp16::ReceiverConfig{}.scan.capacity_points),
-      lidar_(vlp16::ReceiverConfig{}, io.lidar_data != nullptr ? *io.lidar_data : null_datagram_, io.lidar_position,
+      map_sink_(io.clock, scan_sink_, poses_, io.point_labels, vlp16::ReceiverConfig{}.scan.capacity_points, params.lidar.no_return_free_m),
+      lidar_(receiverConfigFrom(params), io.lidar_data != nullptr ? *io.lidar_data : null_datagram_, io.lidar_position,
              map_sink_, &poses_),
       lidar_task_(lidar_, poses_, link_),
       lidar_telemetry_(lidar_, scan_sink_),

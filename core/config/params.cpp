@@ -74,6 +74,8 @@ constexpr std::array kSchema{
               "Local address to receive on (0.0.0.0: every interface)."),
     floatParam(GATSBI_PARAM(lidar, max_range_m), "m", 100.0, 1.0, 130.0,
                "Returns beyond this range are dropped."),
+    floatParam(GATSBI_PARAM(lidar, no_return_free_m), "m", 0.0, 0.0, 100.0,
+               "A beam that returns nothing carves free space this far (0: it tells nothing). Unsafe near glass, still water, mirror-like metal."),
     enumParam(GATSBI_PARAM(lidar, return_mode), "strongest",
               "Return mode the sensor is set to; packets in another mode are rejected."),
     floatParam(GATSBI_PARAM(lidar, mount_x_m), "m", 0.0, -5.0, 5.0,

@@ -75,6 +75,7 @@ struct Params {
     std::string sensor_address;  // dotted IPv4
     std::string bind_address;    // dotted IPv4
     double max_range_m = 0.0;
+    double no_return_free_m = 0.0;
     ReturnMode return_mode = ReturnMode::kStrongest;
     double mount_x_m = 0.0, mount_y_m = 0.0, mount_z_m = 0.0;  // body FLU
     double mount_roll_deg = 0.0, mount_pitch_deg = 0.0, mount_yaw_deg = 0.0;

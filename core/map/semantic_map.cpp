@@ -558,6 +558,7 @@ ScanStats SemanticMap::integrateScan(const ScanInput& scan) {
   counters_.rejected_nonfinite += stats.rejected_nonfinite;
   counters_.rejected_near_origin += stats.rejected_near_origin;
   counters_.beyond_max_range += stats.beyond_max_range;
+  counters_.no_return += stats.no_return;
   counters_.clipped_at_boundary += stats.clipped_at_boundary;
   counters_.free_updates += stats.free_updates;
   counters_.occupied_updates += stats.occupied_updates;
@@ -628,6 +629,9 @@ ScanStats SemanticMap::integrateImpl(const ScanInput& scan) {
                            : Eigen::Vector3d(of.x() + dx / lf * rf, of.y() + dy / lf * rf, of.z() + dz / lf * rf);
         flags = 0;
         ++stats.beyond_max_range;
+      } else if (use_classes && scan.classes[idx] == PointClass::kNoReturn) {
+        flags = 0;  // nothing returned along it: free up to the point, nothing occupied
+        ++stats.no_return;
       }
       // A ray leaving the map is cut at the map's edge (o is inside, so t < 1 exists).
       double t = 1.0;

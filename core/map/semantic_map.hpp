@@ -81,6 +81,7 @@ struct ScanStats {
   std::size_t rejected_nonfinite = 0;
   std::size_t rejected_near_origin = 0;
   std::size_t beyond_max_range = 0;      // traced free to max range, not inserted
+  std::size_t no_return = 0;             // PointClass::kNoReturn beams: traced free, not inserted
   std::size_t clipped_at_boundary = 0;   // traced free to the map's edge, not inserted
   std::size_t ground_points = 0;
   std::size_t infrastructure_points = 0;
@@ -100,6 +101,7 @@ struct MapCounters {
   std::uint64_t rejected_nonfinite = 0;
   std::uint64_t rejected_near_origin = 0;
   std::uint64_t beyond_max_range = 0;
+  std::uint64_t no_return = 0;
   std::uint64_t clipped_at_boundary = 0;
   std::uint64_t class_size_mismatch = 0;  // scans whose classes span did not match the points
   std::uint64_t free_updates = 0;

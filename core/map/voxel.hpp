@@ -35,7 +35,9 @@ enum class Label : std::uint8_t {
 inline constexpr int kLabelCount = 5;
 
 // Per-point label from the source (the SITL emulator provides one; a real VLP-16 does not).
-enum class PointClass : std::uint8_t { kUnknown = 0, kInfrastructure = 1, kObstacle = 2 };
+// kNoReturn: a beam that returned nothing within the sensor's reach, placed by the caller at the
+// range it trusts (lidar.no_return_free_m): it carves free space up to there and occupies nothing.
+enum class PointClass : std::uint8_t { kUnknown = 0, kInfrastructure = 1, kObstacle = 2, kNoReturn = 3 };
 
 // Faces in the order of faces.csv: +x -x +y -y +z -z; masks are 1 << face.
 enum class Face : std::uint8_t { kPosX = 0, kNegX = 1, kPosY = 2, kNegY = 3, kPosZ = 4, kNegZ = 5 };

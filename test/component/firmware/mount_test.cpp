@@ -1,8 +1,12 @@
-// The LiDAR mount (lidar.mount_*): the transform the map's deskew and the SITL emulator share.
+// The LiDAR mount (lidar.mount_*): the transform the map's deskew and the SITL emulator share;
+// and the map sink's placing of beams that returned nothing (lidar.no_return_free_m).
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
+#include <vector>
 
+#include "firmware/flight_tasks.hpp"
 #include "firmware/map_integrate.hpp"
 
 namespace gatsbi::firmware {
@@ -46,6 +50,63 @@ TEST(LidarMount, PitchTiltsTheSpinAxisForwardRollToTheRightYawTurnsLeft) {
   // A point on the spin axis 1 m up lands 1 m above the offset.
   const vlp16::RigidTransform m = lidarMountInBody(l);
   expectNear(m.apply({0, 0, 1}), {0.2, -0.1, 1.3});
+}
+
+class FixedClock final : public exec::Clock {
+ public:
+  exec::TimeUs nowUs() const override { return now_us; }
+  void waitUntilUs(exec::TimeUs t_us) override { now_us = t_us; }
+  exec::TimeUs now_us = 1'000'000;
+};
+
+TEST(MapScanSink, PlacesBeamsWithNoReturnAlongTheirLaserAsFreeOnlyPoints) {
+  FixedClock clock;
+  ScanCounterSink counter;
+  config::Params::Lidar l;  // upright, at the body origin
+  PoseHistory poses(lidarMountInBody(l));
+  mavlink::VehicleState v;
+  v.position_valid = v.yaw_valid = true;
+  v.pos_enu_m = {10.0, 20.0, 5.0};
+  v.yaw_enu_rad = 0.0;  // body x (forward) = east
+  for (exec::TimeUs t : {900'000, 1'000'000}) {
+    v.position_time_us = t;
+    poses.sample(v);
+  }
+  std::vector<vlp16::Point> pts(2);
+  pts[0].distance_m = 0.0f;  // laser 1 (+1 deg), azimuth 0 (the sensor's +y: forward): no return
+  pts[0].laser_id = 1;
+  pts[0].azimuth_deg = 0.0f;
+  pts[1].distance_m = 4.0f;  // a return, 4 m along the sensor's +y at laser 0 (-15 deg)
+  pts[1].laser_id = 0;
+  const vlp16::SensorXyz r = vlp16::sensorXyz(4.0, 0, 0.0);
+  pts[1].x_m = static_cast<float>(r.x_m);
+  pts[1].y_m = static_cast<float>(r.y_m);
+  pts[1].z_m = static_cast<float>(r.z_m);
+  vlp16::Scan scan;
+  scan.points = pts;
+  scan.complete = true;
+  scan.end_time_us = 1000.0;
+  for (const double free_m : {0.0, 12.0}) {
+    MapScanSink sink(clock, counter, poses, nullptr, 16, free_m);
+    sink.onScan(scan);
+    ASSERT_TRUE(sink.pending());
+    const map::ScanInput in = sink.pendingInput();
+    ASSERT_EQ(in.points_enu_m.size(), 2u);
+    if (free_m == 0.0) {
+      EXPECT_TRUE(in.classes.empty()) << "no labels, no no-return beams: no classes";
+      EXPECT_EQ(sink.counters().no_return_points, 0u);
+      continue;
+    }
+    ASSERT_EQ(in.classes.size(), 2u);
+    EXPECT_EQ(in.classes[0], map::PointClass::kNoReturn);
+    EXPECT_EQ(in.classes[1], map::PointClass::kUnknown);
+    const double el = 1.0 * M_PI / 180.0;
+    EXPECT_NEAR(in.points_enu_m[0].x(), 10.0 + 12.0 * std::cos(el), 1e-4);  // forward = east
+    EXPECT_NEAR(in.points_enu_m[0].y(), 20.0, 1e-4);
+    EXPECT_NEAR(in.points_enu_m[0].z(), 5.0 + 12.0 * std::sin(el), 1e-4);
+    EXPECT_NEAR(in.points_enu_m[1].x(), 10.0 + 4.0 * std::cos(15.0 * M_PI / 180.0), 1e-4);
+    EXPECT_EQ(sink.counters().no_return_points, 1u);
+  }
 }
 
 }  // namespace

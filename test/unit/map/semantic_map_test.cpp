@@ -148,6 +148,19 @@ TEST(MapIntegrate, ReturnsBeyondMaxRangeCarveFreeSpaceOnly) {
   for (int i = 5; i < 22; ++i) EXPECT_EQ(m.label({i, 0, 0}), Label::kUnknown) << i;
 }
 
+TEST(MapIntegrate, NoReturnBeamsCarveFreeSpaceAndOccupyNothing) {
+  SemanticMap m(config(1.0));
+  const std::vector<Eigen::Vector3f> pts = {Eigen::Vector3f(6.5f, 0.5f, 0.5f), Eigen::Vector3f(0.5f, 8.5f, 0.5f)};
+  const std::vector<PointClass> cls = {PointClass::kNoReturn, PointClass::kObstacle};
+  const ScanStats s = m.integrateScan(ScanInput{Eigen::Vector3d(0.5, 0.5, 0.5), pts, cls});
+  EXPECT_EQ(s.no_return, 1u);
+  EXPECT_EQ(s.occupied_updates, 1u);  // the obstacle's return only
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(m.label({i, 0, 0}), Label::kFree) << i;
+  EXPECT_EQ(m.label({6, 0, 0}), Label::kUnknown) << "the beam's end is not a surface";
+  EXPECT_EQ(m.label({0, 8, 0}), Label::kObstacle);
+  EXPECT_EQ(m.counters().no_return, 1u);
+}
+
 TEST(MapIntegrate, ObstacleSeenLaterAsFreeBecomesFree) {
   SemanticMap m(config(1.0));
   integrate(m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(5.5f, 0.5f, 0.5f)});
