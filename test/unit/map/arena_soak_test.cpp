@@ -114,7 +114,9 @@ TEST(MapArena, SteadyStateScanAllocatesNothing) {
     EXPECT_EQ(exec::allocationCount(), before) << "bitset " << bitset_mib << " MiB";
     EXPECT_EQ(st.status, ScanStatus::kOk) << "dropped " << st.dropped_updates << " splits " << st.splits << " passes " << st.passes;
     EXPECT_GT(st.free_updates, 0u);
-    if (bitset_mib < 1.0) EXPECT_GT(st.passes, 1u);
+    if (bitset_mib < 1.0) {
+      EXPECT_GT(st.passes, 1u);
+    }
   }
 }
 

@@ -307,7 +307,9 @@ TEST_F(MappedScene, BnVoxelsWithExposedFaces) {
     EXPECT_EQ(map_->label(v.index), Label::kInfraUninspected);
     ASSERT_NE(v.exposed_faces, 0);
     for (int f = 0; f < 6; ++f) {
-      if (v.exposed_faces & (1 << f)) EXPECT_EQ(map_->label(neighbour(v.index, f)), Label::kFree);
+      if (v.exposed_faces & (1 << f)) {
+        EXPECT_EQ(map_->label(neighbour(v.index, f)), Label::kFree);
+      }
     }
   }
   // The pier's -y face (y = 4.0, facing the scans) is exposed on voxels of row j = 8.

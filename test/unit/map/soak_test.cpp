@@ -98,8 +98,12 @@ TEST(MapSoak, StaysInsideItsShareAndKeepsAnsweringNearTheVehicle) {
     free_checks += f;
     const bool cf = capped.isKnownFree(p, 1.0);
     free_agree += cf == f;
-    if (cf) EXPECT_TRUE(f);
-    if (capped.lineOfSight(vehicle, p)) EXPECT_TRUE(reference.lineOfSight(vehicle, p));
+    if (cf) {
+      EXPECT_TRUE(f);
+    }
+    if (capped.lineOfSight(vehicle, p)) {
+      EXPECT_TRUE(reference.lineOfSight(vehicle, p));
+    }
     // Coarse occupied blocks can only bring obstacles nearer.
     EXPECT_LE(capped.distanceToNearestOccupied(p, 5.0), reference.distanceToNearestOccupied(p, 5.0) + 1e-9);
   }
