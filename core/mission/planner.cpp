@@ -49,6 +49,12 @@ constexpr std::int32_t kFrontierPlansPerStep = 4;
 // Quarter turns in place before a frontier search counts as having found nothing.
 constexpr std::int32_t kLookTurns = 4;
 
+// Leg plan failures that say nothing against the goal: the start is blocked or boxed in.
+bool startSideFailure(motion::PlanStatus s) {
+  return s == motion::PlanStatus::kNoPathWithinBudget || s == motion::PlanStatus::kPoolExhausted ||
+         s == motion::PlanStatus::kStartInCollision || s == motion::PlanStatus::kStartOutsideBounds || s == motion::PlanStatus::kNotPrepared;
+}
+
 }  // namespace
 
 std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m) {
@@ -423,9 +429,18 @@ void InspectionPlanner::stepLazy(exec::Budget& budget) {
   for (const auto& d : r.decisions)
     if (d.verdict == motion::LegVerdict::kUpdated) ++counters_.lazy_updates;
   if (r.outcome == motion::LazyOutcome::kBlacklist) {
-    if (const auto vp = builder_.viewpoint(r.blacklisted); vp && vp->position_key != 0) blacklist_.add(vp->position_key);
-    ++counters_.blacklisted;
-    stage_ = Stage::kIdle;  // a new iteration without it
+    // As for the tour's legs: a failure at the start's end strikes the stop, and a stuck vehicle
+    // backs out along its track before the next iteration.
+    counters_.last_leg_failure = leg_planner_.last().status;
+    const auto vp = builder_.viewpoint(r.blacklisted);
+    const inspect::PositionKey key = vp ? vp->position_key : 0;
+    if (blameGoal(key)) {
+      if (key != 0) blacklist_.add(key);
+      ++counters_.blacklisted;
+    } else if (stuck_count_ >= settings_.stuck_failures && !leg_ready_) {
+      planRetreat();
+    }
+    stage_ = Stage::kIdle;  // a new iteration (without it, if blacklisted)
     return;
   }
   // Accepted, or no verdict within the budget: fly the (possibly re-solved) tour, each leg planned
@@ -479,6 +494,7 @@ bool InspectionPlanner::stopStillUseful(const TourStop& s) const {
 
 bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& budget) {
   const Eigen::Vector3d start = vehicle_.position_enu_m;
+  motion::PlanStatus failure = motion::PlanStatus::kStartInCollision;  // if no attempt gets to plan
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool inside = checker_.prepared() && checker_.bounds().contains(toMotion(start)) && checker_.bounds().contains(toMotion(goal));
     if (attempt == 1 || !inside) {
@@ -489,6 +505,7 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
     exec::Budget b = exec::Budget::work(settings_.leg_work_units);
     const motion::PlannerResult r = leg_planner_.plan(*from, toMotion(goal), b);
     budget.charge(b.workUsed());
+    failure = r.status;
     if (!motion::hasPath(r.status) && (r.status == motion::PlanStatus::kNoPathWithinBudget || r.status == motion::PlanStatus::kPoolExhausted)) {
       break;  // a fresh snapshot would not change that
     }
@@ -509,7 +526,7 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
     }
   }
   ++counters_.leg_plan_failures;
-  counters_.last_leg_failure = leg_planner_.last().status;
+  counters_.last_leg_failure = failure;
   return false;
 }
 
@@ -562,9 +579,7 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
 }
 
 bool InspectionPlanner::blameGoal(inspect::PositionKey key) {
-  const motion::PlanStatus st = counters_.last_leg_failure;
-  const bool out_of_budget = st == motion::PlanStatus::kNoPathWithinBudget || st == motion::PlanStatus::kPoolExhausted;
-  if (!out_of_budget) return true;  // the goal itself is blocked, unknown or outside
+  if (!startSideFailure(counters_.last_leg_failure)) return true;  // the goal itself is blocked, unknown or outside
   if ((vehicle_.position_enu_m - stuck_origin_).norm() > 1.0) {
     stuck_origin_ = vehicle_.position_enu_m;
     stuck_count_ = 0;
@@ -583,11 +598,18 @@ bool InspectionPlanner::planRetreat() {
   pending_leg_.push(here);
   const std::size_t cap = breadcrumbs_.size();
   Eigen::Vector3d prev = here;
+  // A start the snapshot calls blocked (a thin deck or wall, free when the vehicle came, now seen
+  // within its clearance) is left the way it was reached, which was just flown: those crumbs are
+  // trusted. From a free start each segment must be free (something may have been seen since).
+  const bool trusted = !checker_.pointFree(toMotion(here));
+  if (trusted) ++counters_.blocked_retreats;
   for (std::size_t n = 1; n <= crumb_count_ && pending_leg_.point_count < kMaxLegPoints; ++n) {
     const Eigen::Vector3d& c = breadcrumbs_[(crumb_head_ + cap - n) % cap];
-    // Flown space is free in the snapshot; a crumb outside it, or a segment the map now blocks
-    // (something was seen there since), ends the retreat.
-    if (!checker_.prepared() || !checker_.bounds().contains(toMotion(c)) || !checker_.segmentFree(toMotion(prev), toMotion(c))) break;
+    if ((c - here).squaredNorm() < 1e-12) continue;  // the crumb it stands on
+    if (!checker_.prepared() || !checker_.bounds().contains(toMotion(c)) ||
+        (!trusted && !checker_.segmentFree(toMotion(prev), toMotion(c)))) {
+      break;
+    }
     pending_leg_.push(c);
     prev = c;
     if ((c - here).norm() >= settings_.retreat_m) break;
@@ -819,8 +841,7 @@ void InspectionPlanner::stepHome(exec::Budget& budget) {
   }
   // No way home from here within the budget: back along the track and try again from there (a
   // few times; then the executive lands where it is, as before).
-  const motion::PlanStatus st = counters_.last_leg_failure;
-  if ((st == motion::PlanStatus::kNoPathWithinBudget || st == motion::PlanStatus::kPoolExhausted) && home_retreats_ < 4 && planRetreat()) {
+  if (startSideFailure(counters_.last_leg_failure) && home_retreats_ < 4 && planRetreat()) {
     ++home_retreats_;
     stage_ = Stage::kHome;
   }

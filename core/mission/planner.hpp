@@ -78,11 +78,12 @@ struct PlannerSettings {
   std::int32_t max_frontier_targets = 256;  // examined per search, nearest first
   std::size_t flown_capacity = 1 << 16;
   std::size_t max_uninspectable = 1 << 14;
-  // A vehicle from which leg plans keep running out of budget is in a pocket the sampler cannot
-  // leave (an arch's spandrel bay, a gap between columns): after stuck_failures such failures in a
-  // row it flies back along its own track (breadcrumbs every metre, flown hence free) until it is
+  // A vehicle from which leg plans keep failing at the start's end (out of budget: a pocket the
+  // sampler cannot leave, such as an arch's spandrel bay; start in collision: a wall seen within
+  // the clearance since it got there) is stuck: after stuck_failures such failures in a row it
+  // flies back along its own track (breadcrumbs every metre, flown hence free) until it is
   // retreat_m in a straight line from where it got stuck, and replans there. A stop that failed
-  // only for lack of budget is blacklisted only once it has also failed from another place.
+  // that way is blacklisted only once it has also failed from another place.
   std::int32_t stuck_failures = 3;
   double retreat_m = 10.0;
   std::size_t breadcrumb_capacity = 1024;
@@ -143,6 +144,7 @@ struct PlannerCounters {
   std::uint64_t missed_already = 0, missed_vanished = 0, missed_covered = 0;
   std::uint64_t planned_voxels_hit = 0;   // of which inspected by the picture taken there
   std::uint64_t observe_legs = 0;         // legs to observation stops (no picture)
+  std::uint64_t blocked_retreats = 0;     // of which from a start the snapshot calls blocked (track trusted)
   std::uint64_t retreats = 0;             // legs back along the track out of a pocket (stuck_failures)
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
   motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed

@@ -689,6 +689,7 @@ int main(int argc, char** argv) {
       << ", \"other\": " << pl->counters().missed_other << ", \"other_already_inspected\": " << pl->counters().missed_already
       << ", \"other_vanished\": " << pl->counters().missed_vanished << ", \"other_face_covered\": " << pl->counters().missed_covered << "}"
       << ", \"escapes\": " << pl->counters().escapes << ", \"retreats\": " << pl->counters().retreats
+      << ", \"blocked_retreats\": " << pl->counters().blocked_retreats
       << ", \"observe_legs\": " << pl->counters().observe_legs
       << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"skipped\": " << pl->counters().viewpoints_skipped
       << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure))
