@@ -122,7 +122,7 @@ ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(
 }
 
 BeginStatus ViewpointGenerator::begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist,
-                                      const KeySet* observed) {
+                                      const KeySet* observed, const KeySet* skip_voxels) {
   phase_ = GeneratorPhase::kIdle;
   voxel_n_ = face_n_ = pair_n_ = kept_n_ = position_n_ = shot_n_ = shot_member_n_ = shot_voxel_n_ = observe_n_ = 0;
   observed_ = observed;
@@ -154,6 +154,10 @@ BeginStatus ViewpointGenerator::begin(const map::SemanticMap& map, const Eigen::
   if (got >= config_.max_voxels) counters_.voxels_truncated = 1;
   for (const map::InfraVoxel& iv : infra_) {
     if (voxel_n_ >= voxels_.size()) break;
+    if (skip_voxels != nullptr && skip_voxels->contains(positionKey(iv.index))) {
+      ++counters_.skipped_voxels;
+      continue;
+    }
     VoxelCandidates& v = voxels_[voxel_n_];
     v = VoxelCandidates{};
     v.index = iv.index;

@@ -181,6 +181,7 @@ struct Shot {
 
 struct CandidateCounters {
   std::uint64_t voxels = 0;
+  std::uint64_t skipped_voxels = 0;     // in begin()'s skip_voxels
   std::uint64_t faces = 0;
   std::uint64_t cells = 0;              // cone/band cells examined
   std::uint64_t cells_geometric = 0;    // passing distance, cone and FOV (with margin)
@@ -214,9 +215,10 @@ class ViewpointGenerator {
 
   const CandidateConfig& config() const { return config_; }
   // Snapshot of the BN voxels (within the horizon of the vehicle); forgets the previous run.
-  // observed: positions already flown to as observation stops (not offered again).
+  // observed: positions already flown to as observation stops (not offered again); skip_voxels:
+  // BN voxels (keyed by positionKey of their index) left out, e.g. given up after missed pictures.
   BeginStatus begin(const map::SemanticMap& map, const Eigen::Vector3d& vehicle_enu_m, const ViewpointBlacklist* blacklist = nullptr,
-                    const KeySet* observed = nullptr);
+                    const KeySet* observed = nullptr, const KeySet* skip_voxels = nullptr);
   // Works until the budget is exhausted or the run is done (then returns kDone). Charges one work
   // unit per cell examined and per occupancy lookup; polls the budget before each voxel / position.
   GeneratorPhase step(exec::Budget& budget);

@@ -128,6 +128,7 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
       blacklist_(1 << 14),
       frontier_tried_(1 << 15),
       struck_(1 << 14),
+      given_up_(1 << 14),
       observed_(1 << 14) {
   breadcrumbs_.resize(std::max<std::size_t>(settings.breadcrumb_capacity, 2));
   viewpoint_scratch_.resize(static_cast<std::size_t>(capacityFor(settings).max_vertices));
@@ -227,6 +228,7 @@ void InspectionPlanner::processCaptures(exec::Budget& budget) {
         ++counters_.planned_voxels_hit;
         continue;
       }
+      noteMissedVoxel(face.voxel);
       // Why not: the rule's first failing condition for the planned face, from where it was taken.
       const inspect::ViewCheck c = inspect::checkFaceView(settings_.book.view, map_.resolutionM(), face, shot.position_enu_m, shot.axis_enu, occupied);
       const map::Label now = map_.label(face.voxel);
@@ -340,7 +342,7 @@ void InspectionPlanner::beginIteration(bool frontier) {
     return;
   }
   map_.setVehiclePosition(vehicle_.position_enu_m);
-  if (generator_.begin(map_, vehicle_.position_enu_m, &blacklist_, &observed_) != inspect::BeginStatus::kOk) {
+  if (generator_.begin(map_, vehicle_.position_enu_m, &blacklist_, &observed_, &given_up_) != inspect::BeginStatus::kOk) {
     ++counters_.build_failures;
     finish("viewpoint generator refused its configuration");
     return;
@@ -578,6 +580,33 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
   }
 }
 
+void InspectionPlanner::noteMissedVoxel(map::VoxelIndex v) {
+  // A voxel pictures were planned for and that stayed BN: after max_voxel_misses such pictures it
+  // is given up (left out of V_BN, listed as uninspectable at the end). A surface voxel that
+  // flickers between occupied and free, or whose planned face turns out covered, would otherwise
+  // be chased for ever.
+  if (settings_.max_voxel_misses <= 0) return;
+  const inspect::PositionKey key = inspect::positionKey(v);
+  if (given_up_.contains(key)) return;
+  std::size_t slot = SIZE_MAX;
+  for (std::size_t i = 0; i < miss_n_; ++i) {
+    if (miss_key_list_[i] == key) {
+      slot = i;
+      break;
+    }
+  }
+  if (slot == SIZE_MAX) {
+    if (miss_n_ >= miss_key_list_.size()) return;
+    slot = miss_n_++;
+    miss_key_list_[slot] = key;
+    miss_count_[slot] = 0;
+  }
+  if (++miss_count_[slot] >= settings_.max_voxel_misses) {
+    given_up_.insert(key);
+    ++counters_.voxels_given_up;
+  }
+}
+
 bool InspectionPlanner::blameGoal(inspect::PositionKey key) {
   if (!startSideFailure(counters_.last_leg_failure)) return true;  // the goal itself is blocked, unknown or outside
   if ((vehicle_.position_enu_m - stuck_origin_).norm() > 1.0) {
@@ -700,6 +729,21 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
     constexpr int kAzimuths = 32;
     constexpr double kElevationsDeg[] = {-60.0, -35.0, -15.0, 0.0, 15.0, 35.0, 60.0};
     const double step = 0.5 * r;
+    // With structure known, only frontiers near what is left of it: free space carved by beams
+    // that returned nothing ends in an unknown shell round every place flown, and chasing that
+    // would never end.
+    Eigen::Vector3d near_lo = Eigen::Vector3d::Constant(-1e18), near_hi = Eigen::Vector3d::Constant(1e18);
+    if (any_infrastructure) {
+      near_lo = Eigen::Vector3d::Constant(1e18);
+      near_hi = Eigen::Vector3d::Constant(-1e18);
+      for (const map::InfraVoxel& v : infra_scratch_) {
+        near_lo = near_lo.cwiseMin(map::centerOf(v.index, r));
+        near_hi = near_hi.cwiseMax(map::centerOf(v.index, r));
+      }
+      const Eigen::Vector3d pad = Eigen::Vector3d::Constant(settings_.frontier_max_m + 4.0);
+      near_lo -= pad;
+      near_hi += pad;
+    }
     for (const double el_deg : kElevationsDeg) {
       const double el = el_deg * (3.14159265358979323846 / 180.0);
       for (int a = 0; a < kAzimuths; ++a) {
@@ -714,7 +758,8 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
           const map::Label l = map_.label(*c);
           // Close to the vehicle the sensor may see nothing (below, above a tilted mount): look past it.
           if (l == map::Label::kFree || (l == map::Label::kUnknown && d < settings_.frontier_min_m)) continue;
-          if (l == map::Label::kUnknown && d >= settings_.frontier_min_m && !frontier_tried_.contains(inspect::positionKey(*c)))
+          if (l == map::Label::kUnknown && d >= settings_.frontier_min_m && !frontier_tried_.contains(inspect::positionKey(*c)) &&
+              (p.array() >= near_lo.array()).all() && (p.array() <= near_hi.array()).all())
             offer({*c, *c, -1, (p - vehicle_.position_enu_m).squaredNorm()});
           break;
         }

@@ -85,6 +85,8 @@ struct PlannerSettings {
   // retreat_m in a straight line from where it got stuck, and replans there. A stop that failed
   // that way is blacklisted only once it has also failed from another place.
   std::int32_t stuck_failures = 3;
+  // A BN voxel whose planned pictures missed it this many times is given up (0: never).
+  std::int32_t max_voxel_misses = 3;
   double retreat_m = 10.0;
   std::size_t breadcrumb_capacity = 1024;
 };
@@ -146,6 +148,7 @@ struct PlannerCounters {
   std::uint64_t observe_legs = 0;         // legs to observation stops (no picture)
   std::uint64_t blocked_retreats = 0;     // of which from a start the snapshot calls blocked (track trusted)
   std::uint64_t retreats = 0;             // legs back along the track out of a pocket (stuck_failures)
+  std::uint64_t voxels_given_up = 0;      // BN voxels left out after max_voxel_misses missed pictures
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
   motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed
   motion::LazyOutcome last_lazy = motion::LazyOutcome::kAccepted;
@@ -227,6 +230,7 @@ class InspectionPlanner final : public LegSource {
   bool stopStillUseful(const TourStop& s) const;
   // A leg plan failed: counts towards being stuck; true when the goal is to blame (blacklist it).
   bool blameGoal(inspect::PositionKey key);
+  void noteMissedVoxel(map::VoxelIndex v);
   // Back along the breadcrumbs (see PlannerSettings::stuck_failures) into pending_leg_.
   bool planRetreat();
   void finish(std::string_view reason);
@@ -285,7 +289,11 @@ class InspectionPlanner final : public LegSource {
   // Each queued capture's planned faces (served_faces_ when it was taken), in queue order.
   std::vector<inspect::FaceRef> capture_planned_;
   inspect::KeySet struck_;
-  inspect::KeySet observed_;                     // observation stops already flown to                       // stops that failed once for lack of budget
+  inspect::KeySet observed_;                     // observation stops already flown to
+  inspect::KeySet given_up_;                     // BN voxels given up (noteMissedVoxel)
+  std::vector<inspect::PositionKey> miss_key_list_ = std::vector<inspect::PositionKey>(4096);  // voxels missed, with counts
+  std::vector<std::int32_t> miss_count_ = std::vector<std::int32_t>(4096);
+  std::size_t miss_n_ = 0;                       // stops that failed once for lack of budget
   std::vector<Eigen::Vector3d> breadcrumbs_;     // ring: positions flown, >= 1 m apart
   std::size_t crumb_head_ = 0, crumb_count_ = 0;
   std::int32_t stuck_count_ = 0;

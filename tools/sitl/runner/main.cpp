@@ -691,7 +691,7 @@ int main(int argc, char** argv) {
       << ", \"escapes\": " << pl->counters().escapes << ", \"retreats\": " << pl->counters().retreats
       << ", \"blocked_retreats\": " << pl->counters().blocked_retreats
       << ", \"observe_legs\": " << pl->counters().observe_legs
-      << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"skipped\": " << pl->counters().viewpoints_skipped
+      << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"voxels_given_up\": " << pl->counters().voxels_given_up << ", \"skipped\": " << pl->counters().viewpoints_skipped
       << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure))
       << ", \"last_lazy\": " << jsonString(motion::toString(pl->counters().last_lazy)) << ", \"iterations\": [";
     const auto its = pl->iterations();
