@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/exec/budget.hpp"
+#include "core/gtsp/anneal.hpp"
 #include "core/gtsp/instance.hpp"
 #include "core/gtsp/rng.hpp"
 #include "core/gtsp/solver.hpp"
@@ -104,11 +105,7 @@ class CoverSolver final : public TourSolver {
   bool stop_ = false;
   std::uint64_t iterations_ = 0;
   // Annealing as in Solver: the fraction of this call's budget used.
-  std::uint64_t start_work_ = 0;
-  std::uint64_t span_work_ = 0;
-  exec::TimeUs start_us_ = 0;
-  exec::TimeUs span_us_ = 0;
-  double progress_ = 0.0;
+  BudgetProgress progress_;  // this solve() call's share of its budget (annealing)
   double temperature() const;
 };
 

@@ -48,25 +48,13 @@ void Solver::poll() {
   budget_->charge(work_ - charged_);
   charged_ = work_;
   stop_ = budget_->exhausted();
-  // Fraction of this call's budget used (work or time, whichever is further along); stays 0
-  // for an unlimited budget.
-  double f = 0.0;
-  if (span_work_ > 0) f = static_cast<double>(budget_->workUsed() - start_work_) / static_cast<double>(span_work_);
-  if (span_us_ > 0) {
-    const double ft = static_cast<double>(budget_->clock()->nowUs() - start_us_) / static_cast<double>(span_us_);
-    f = std::max(f, ft);
-  }
-  progress_ = std::clamp(f, 0.0, 1.0);
+  progress_.update(*budget_);
 }
 
 double Solver::temperature() const {
   // Anneal: the configured start temperature while the budget is fresh, falling geometrically to
   // accept_temperature_end of it as the budget runs out (long budgets explore, the end exploits).
-  const double t0 = config_.accept_temperature * best_cost_ / m_;
-  if (config_.accept_temperature_end <= 0.0 || config_.accept_temperature_end >= 1.0) return t0;
-  // A budget without a work limit or a deadline has no fraction: stay at the midpoint.
-  const double f = span_work_ == 0 && span_us_ == 0 ? 0.5 : progress_;
-  return t0 * std::pow(config_.accept_temperature_end, f);
+  return progress_.temperature(config_.accept_temperature * best_cost_ / m_, config_.accept_temperature_end);
 }
 
 Status Solver::load(const Instance& instance) {
@@ -790,14 +778,7 @@ SolveResult Solver::solve(exec::Budget& budget) {
   }
   budget_ = &budget;
   stop_ = false;
-  start_work_ = budget.workUsed();
-  span_work_ = budget.workLimit() == exec::Budget::kNoWorkLimit ? 0 : budget.workLeft();
-  span_us_ = 0;
-  if (budget.hasDeadline()) {
-    start_us_ = budget.clock()->nowUs();
-    span_us_ = std::max<exec::TimeUs>(budget.deadlineUs() - start_us_, 1);
-  }
-  progress_ = 0.0;
+  progress_.start(budget);
   const std::uint64_t work_at_start = work_;
   charged_ = work_;
   const bool had_tour = has_tour_;

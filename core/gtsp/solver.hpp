@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/exec/budget.hpp"
+#include "core/gtsp/anneal.hpp"
 #include "core/gtsp/instance.hpp"
 #include "core/gtsp/rng.hpp"
 #include "core/gtsp/tour_solver.hpp"
@@ -202,11 +203,7 @@ class Solver final : public TourSolver {
   std::uint64_t work_ = 0;
   std::uint64_t charged_ = 0;
   bool stop_ = false;
-  std::uint64_t start_work_ = 0;
-  std::uint64_t span_work_ = 0;
-  exec::TimeUs start_us_ = 0;
-  exec::TimeUs span_us_ = 0;
-  double progress_ = 0.0;
+  BudgetProgress progress_;  // this solve() call's share of its budget (annealing)
   std::uint64_t iterations_ = 0;
   std::uint64_t since_best_ = 0;
   std::uint64_t since_restart_ = 0;
