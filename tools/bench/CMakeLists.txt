@@ -10,6 +10,8 @@ target_link_libraries(gatsbi-bench PRIVATE gatsbi_vlp16)
 find_package(ompl REQUIRED)
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_motion ${OMPL_LIBRARIES})
 target_include_directories(gatsbi-bench SYSTEM PRIVATE ${OMPL_INCLUDE_DIR})
+# ... on the SITL scenes too: their ground-truth voxelisation is the map the rrt problems plan on.
+target_link_libraries(gatsbi-bench PRIVATE gatsbi_sitl_world)
 # vision: the crack detector; JPEG/PNG decoding through tools/crackdet (host only, libjpeg/libpng).
 target_link_libraries(gatsbi-bench PRIVATE gatsbi_vision gatsbi_crack_imageio)
 target_compile_definitions(gatsbi-bench PRIVATE GATSBI_VISION_MODEL="${PROJECT_SOURCE_DIR}/models/crackdet-v1.gcm")

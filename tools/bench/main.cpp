@@ -44,7 +44,7 @@ constexpr Suite kSuites[] = {
     {"sched", gatsbi::bench::runSched, "sched [--seconds S] [--rate-hz R] [--spin-us U] [--rt-priority P] --json FILE"},
     {"gtsp", gatsbi::bench::runGtsp, "gtsp --dir DIR --budget-ms B [--max-nodes N] [--only NAME,...] [--tours OUTDIR] --json FILE"},
     {"map", gatsbi::bench::runMap, "map --json FILE"},
-    {"rrt", gatsbi::bench::runRrt, "rrt --budget-ms B --json FILE"},
+    {"rrt", gatsbi::bench::runRrt, "rrt [--budget-ms B] [--scenes LIST] [--problems N] [--seed S] [--reference] --json FILE"},
     {"lidar", gatsbi::bench::runLidar, "lidar --json FILE"},
     {"vision", gatsbi::bench::runVision, "vision --images DIR[,DIR] --masks DIR[,DIR] [--list FILE[,FILE]] --json FILE"},
 };
