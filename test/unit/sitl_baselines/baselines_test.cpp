@@ -184,12 +184,24 @@ TEST_F(OracleOnBox, SetCoverTspAlsoCoversEverything) {
   EXPECT_EQ(p.report.expected_inspectable_voxels, inspectableVoxels(*truth_).size());
 }
 
+// Capture stop positions, sorted.
+std::vector<Vec3> stopPositions(const BaselinePlan& p) {
+  std::vector<Vec3> out;
+  for (std::size_t i = 0; i + 1 < p.route.legs.size(); ++i) out.push_back(p.route.legs[i].stop.position_enu_m);
+  std::sort(out.begin(), out.end(), [](const Vec3& a, const Vec3& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  return out;
+}
+
+// Front normals only (SipViewpoints::kNormal): each stop on its triangle's normal.
 TEST(SipBaseline, OneViewpointPerKeptTriangleAimedAtItsCentroid) {
   const Scene scene = boxScene();
   const VoxelGrid truth = truthOf(scene);
-  const BaselinePlan p = planSipRoute(scene, truth);
+  BaselineOptions o;
+  o.sip_viewpoints = SipViewpoints::kNormal;
+  const BaselinePlan p = planSipRoute(scene, truth, o);
   ASSERT_TRUE(p.ok()) << p.detail;
-  const BaselineOptions o;
   expectRouteShape(p.route, takeoffPoint(scene, o));
   const std::size_t tris = scene.world.countTagged(SurfaceTag::kInfrastructure);
   EXPECT_EQ(tris, 12u);
@@ -219,8 +231,136 @@ TEST(SipBaseline, OneViewpointPerKeptTriangleAimedAtItsCentroid) {
   }
   // Nothing but the box and the ground: SIP's legs are safe here.
   EXPECT_EQ(p.report.collisions, 0u);
-  const BaselinePlan again = planSipRoute(scene, truth);
+  const BaselinePlan again = planSipRoute(scene, truth, o);
   expectSameRoute(p, again);
+  // The default also looks inside the cone: the side walls' lower triangles, too low for their
+  // normal point (ground layer + clearance), get raised points; the rest stay where they were.
+  const BaselinePlan wide = planSipRoute(scene, truth);
+  ASSERT_TRUE(wide.ok()) << wide.detail;
+  EXPECT_GT(wide.report.viewpoints, p.report.viewpoints);
+  EXPECT_EQ(wide.report.viewpoints, p.report.viewpoints + wide.report.sip_tilted + wide.report.sip_back_normal);
+  EXPECT_GE(wide.report.expected_inspectable_voxels, p.report.expected_inspectable_voxels);
+  const std::vector<Vec3> narrow_stops = stopPositions(p), wide_stops = stopPositions(wide);
+  EXPECT_TRUE(std::includes(wide_stops.begin(), wide_stops.end(), narrow_stops.begin(), narrow_stops.end(),
+                            [](const Vec3& a, const Vec3& b) {
+                              return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+                            }));
+  expectSameRoute(wide, planSipRoute(scene, truth));
+}
+
+// meshFlat (the shared apartment mesh) in miniature: a 6 m x 6 m x 3 m shell whose triangles are
+// wound to face its inside, as an indoor model's are. Inside there is no room for the vehicle
+// (ground layer + clearance reaches the ceiling's voxels), so SIP's front-normal points are all
+// unusable; the outside of the walls, at the centroids' height, is below the lowest altitude.
+std::vector<Triangle> shellTriangles(bool wound_inward) {
+  MeshBuilder m;
+  m.box(Vec3(0.5, 0.5, 1.7), Vec3(3.0, 3.0, 1.5));
+  std::vector<Triangle> tris = m.triangles();
+  if (wound_inward)
+    for (Triangle& t : tris) std::swap(t.b_enu_m, t.c_enu_m);
+  return tris;
+}
+
+
+TEST(SipBaseline, InwardWoundMeshIsViewedFromItsOpenSide) {
+  const Scene inward = makeScene(shellTriangles(true), Vec3(-9.0, -7.0, 0.0));
+  const VoxelGrid truth = truthOf(inward);
+  ASSERT_FALSE(inspectableVoxels(truth).empty());
+  const BaselineOptions o;
+  const double standoff = 0.5 * (o.view.min_m + o.view.max_m);
+
+  // SIP on the front normals only: what meshFlat got.
+  BaselineOptions normal_only;
+  normal_only.sip_viewpoints = SipViewpoints::kNormal;
+  const BaselinePlan refused = planSipRoute(inward, truth, normal_only);
+  EXPECT_EQ(refused.status, BaselineStatus::kNothingInspectable);
+  EXPECT_NE(refused.detail.find("every SIP viewpoint was skipped"), std::string::npos) << refused.detail;
+  EXPECT_EQ(refused.report.skipped_viewpoints, 12u);
+  EXPECT_EQ(refused.report.viewpoints, 0u);
+
+  // Within the incidence cone, either side: the roof from above, the walls from outside.
+  const BaselinePlan p = planSipRoute(inward, truth, o);
+  ASSERT_TRUE(p.ok()) << toString(p.status) << ": " << p.detail;
+  expectRouteShape(p.route, takeoffPoint(inward, o));
+  EXPECT_EQ(p.report.viewpoints, 10u);  // all but the floor, whose far side is the ground
+  EXPECT_EQ(p.report.skipped_inside_or_below, 2u);
+  EXPECT_EQ(p.report.sip_back_normal + p.report.sip_tilted, p.report.viewpoints);
+  EXPECT_GT(p.report.sip_tilted, 0u);  // the walls' lower triangles: raised inside the cone
+  EXPECT_EQ(p.report.skipped_stops, 0u);
+  EXPECT_GT(p.report.expected_inspectable_voxels, 0u);
+  // Each stop: the band's middle from one triangle's centroid, on its open (outer) side, inside
+  // the cone around that side's normal, aimed at the centroid, and free against the truth.
+  const std::vector<Triangle>& outward = shellTriangles(false);
+  for (std::size_t li = 0; li + 1 < p.route.legs.size(); ++li) {
+    const auto& stop = p.route.legs[li].stop;
+    EXPECT_TRUE(truth.positionFree(stop.position_enu_m, kClearance)) << stop.position_enu_m.transpose();
+    const Vec3 axis = inspect::opticalAxis(stop.yaw_enu_rad, stop.gimbal_pitch_rad);
+    bool matched = false;
+    for (const Triangle& t : outward) {
+      const Vec3 c = (t.a_enu_m + t.b_enu_m + t.c_enu_m) / 3.0;
+      const Vec3 d = stop.position_enu_m - c;
+      if (std::abs(d.norm() - standoff) > 1e-9 || d.normalized().dot(t.normal()) < std::cos(o.view.cone_rad) - 1e-12)
+        continue;
+      if (axis.dot(-d.normalized()) < std::cos(1e-6)) continue;
+      matched = true;
+    }
+    EXPECT_TRUE(matched) << "stop " << li << " at " << stop.position_enu_m.transpose();
+  }
+  // The winding does not matter: the same shell wound outward gets the same viewpoints.
+  const Scene out_scene = makeScene(shellTriangles(false), Vec3(-9.0, -7.0, 0.0));
+  const BaselinePlan out_plan = planSipRoute(out_scene, truthOf(out_scene), o);
+  ASSERT_TRUE(out_plan.ok()) << out_plan.detail;
+  EXPECT_EQ(stopPositions(out_plan), stopPositions(p));
+  EXPECT_EQ(out_plan.report.sip_back_normal, 0u);
+}
+
+// A closed hollow box (8 m cube, outward): the floor's far side is the inside, free air for the
+// planner's infrastructure-only map, but inside the mesh: no viewpoint there. A 1 m slab 3 m up:
+// its underside's normal point is below the ground, its far side above the slab, where the
+// underside is out of view: no viewpoint there either.
+TEST(SipBaseline, NoViewpointInsideOrThroughTheMesh) {
+  MeshBuilder m;
+  m.box(Vec3(0.5, 0.5, 4.0), Vec3(4.0, 4.0, 4.0));
+  const Scene scene = makeScene(m.triangles(), Vec3(-12.0, -9.0, 0.0));
+  const VoxelGrid truth = truthOf(scene);
+  const BaselinePlan p = planSipRoute(scene, truth);
+  ASSERT_TRUE(p.ok()) << p.detail;
+  EXPECT_EQ(p.report.viewpoints, 10u);
+  EXPECT_EQ(p.report.skipped_inside_or_below, 2u);
+  EXPECT_EQ(p.report.sip_back_normal + p.report.sip_tilted, 0u);
+  for (const auto& leg : p.route.legs) {
+    const Vec3& q = leg.stop.position_enu_m;
+    EXPECT_FALSE(q.x() > -3.5 && q.x() < 4.5 && q.y() > -3.5 && q.y() < 4.5 && q.z() < 8.0) << q.transpose();
+  }
+
+  MeshBuilder slab;
+  slab.box(Vec3(0.5, 0.5, 3.5), Vec3(4.0, 4.0, 0.5));
+  const Scene slab_scene = makeScene(slab.triangles(), Vec3(-12.0, -9.0, 0.0));
+  const BaselinePlan sp = planSipRoute(slab_scene, truthOf(slab_scene));
+  ASSERT_TRUE(sp.ok()) << sp.detail;
+  EXPECT_EQ(sp.report.viewpoints, 10u);
+  EXPECT_EQ(sp.report.skipped_inside_or_below, 2u);
+  EXPECT_EQ(sp.report.sip_back_normal + sp.report.sip_tilted, 0u);
+}
+
+// The TSP takes every viewpoint (its capacity follows their number, not max_gtsp_vertices, the
+// oracle's pool cap); sip_max_viewpoints bounds its memory, with a reason.
+TEST(SipBaseline, TspCapacityFollowsTheViewpoints) {
+  const Scene scene = boxScene();
+  const VoxelGrid truth = truthOf(scene);
+  BaselineOptions o;
+  o.max_gtsp_vertices = 2;
+  const BaselinePlan p = planSipRoute(scene, truth, o);
+  ASSERT_TRUE(p.ok()) << p.detail;
+  EXPECT_EQ(p.report.viewpoints, 10u);
+  EXPECT_EQ(p.report.gtsp_vertices, 11u);
+  EXPECT_EQ(p.report.stops, 10u);
+  o.sip_max_viewpoints = 9;
+  const BaselinePlan capped = planSipRoute(scene, truth, o);
+  EXPECT_EQ(capped.status, BaselineStatus::kTooLarge);
+  EXPECT_NE(capped.detail.find("10 SIP viewpoints exceed sip_max_viewpoints 9"), std::string::npos) << capped.detail;
+  o.sip_max_viewpoints = 0;
+  EXPECT_EQ(planSipRoute(scene, truth, o).status, BaselineStatus::kInvalidOptions);
 }
 
 TEST(SipBaseline, CountsLegsThroughObstaclesItDoesNotKnow) {

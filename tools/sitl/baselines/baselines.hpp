@@ -12,9 +12,11 @@
 //    connections planned with RRT* + shortening against the full truth grid, with lazy edge
 //    updates (DD) and a re-solve.
 //  - planSipRoute: after Bircher et al.'s structural inspection planner: one viewpoint per
-//    infrastructure triangle on its normal through the centroid at the middle of the band, camera
-//    aimed at the centroid, a TSP tour, connections planned against the infrastructure voxels only
-//    (obstacles unknown to it), so its legs may cross obstacles: counted.
+//    infrastructure triangle at the middle of the band from its centroid, camera aimed at the
+//    centroid: on its normal, or (SipViewpoints::kAdmissible) inside the incidence cone on either
+//    side of the triangle when the normal point is unusable; a TSP tour over all of them (capacity
+//    = viewpoints + 1), connections planned against the infrastructure voxels only (obstacles
+//    unknown to it), so its legs may cross obstacles: counted.
 //
 // Determinism: seeded generators and work budgets only (no clock is read); the same inputs give
 // the same Route bit for bit. Errors are values (BaselineStatus), never exceptions.
@@ -39,7 +41,7 @@ enum class BaselineStatus : std::uint8_t {
   kNothingInspectable,  // oracle: no inspectable voxel; SIP: every viewpoint was skipped
   kTakeoffBlocked,      // the take-off point is not a free vehicle position for the planner
   kPlannerSetupFailed,  // the collision checker could not take its snapshot (see detail)
-  kTooLarge,            // more viewpoints than max_gtsp_vertices (SIP)
+  kTooLarge,            // more candidates than max_gtsp_vertices (oracle), viewpoints than sip_max_viewpoints (SIP)
   kSolverFailed,        // the GTSP instance or solver failed (see detail)
 };
 const char* toString(BaselineStatus s);
@@ -49,6 +51,19 @@ const char* toString(BaselineStatus s);
 enum class OracleSolve : std::uint8_t {
   kCovering = 0,  // covering GTSP over the candidate pool, warm-started with kSetCoverTsp's tour
   kSetCoverTsp,   // greedy set cover of the inspectable voxels, then a TSP over the chosen set
+};
+
+// Where SIP puts a triangle's viewpoint (always at the middle of the distance band, camera aimed at
+// the centroid).
+enum class SipViewpoints : std::uint8_t {
+  // On the front normal (the winding's side) only; a triangle whose point is unusable is skipped.
+  kNormal = 0,
+  // The front normal first; when that point is unusable, directions inside the incidence cone
+  // around the front normal, then the same on the back side (a mesh's winding need not face the
+  // outside: meshFlat's faces all face into its rooms). A point off the front normal is taken only
+  // when the triangle is in view from it (the segment to the centroid meets no other
+  // infrastructure triangle), which keeps viewpoints out of the inside of closed solids.
+  kAdmissible,
 };
 
 // A gimbal camera that can look from straight down to straight up.
@@ -72,7 +87,7 @@ struct BaselineOptions {
   // GTSP: work units (edge-cost evaluations) of the first solve and of each lazy re-solve.
   std::uint64_t gtsp_work_units = 3'000'000;
   std::uint64_t resolve_work_units = 300'000;
-  std::int32_t max_gtsp_vertices = 2500;  // candidate pool (oracle) / viewpoints (SIP) cap
+  std::int32_t max_gtsp_vertices = 2500;  // oracle: candidate pool cap
   // Legs: RRT* + shortening work units per connection (a free straight line costs ~1).
   std::uint64_t leg_work_units = 20'000;
   // Lazy edge evaluation: every leg of the tour is planned; legs longer than dd_ratio x Euclidean
@@ -91,6 +106,12 @@ struct BaselineOptions {
   double dedupe_cell_m = 0.5;
   OracleSolve oracle_solve = OracleSolve::kCovering;
 
+  // SIP: where a triangle's viewpoint may be (see SipViewpoints) and the most viewpoints its TSP
+  // takes. The TSP's capacity is the number of viewpoints + 1 (the start); the solver and the
+  // instance each keep a dense n x n matrix of 8-byte costs, 2 x 8 B x n^2: 1 GiB at 8192.
+  SipViewpoints sip_viewpoints = SipViewpoints::kAdmissible;
+  std::int32_t sip_max_viewpoints = 8192;
+
   double clearanceM() const { return vehicle_radius_m + safety_margin_m; }
 };
 
@@ -103,9 +124,11 @@ struct BaselineReport {
   std::size_t viewpoints = 0;            // oracle: candidates after filtering and de-duplication;
                                          // SIP: viewpoints kept (one per kept triangle)
   std::size_t skipped_viewpoints = 0;    // SIP: triangles without a usable viewpoint (all reasons)
-  std::size_t skipped_inside_or_below = 0;  // SIP: inside an infrastructure voxel or below the ground
+  std::size_t skipped_inside_or_below = 0;  // SIP: in an infrastructure voxel, inside the mesh or below the ground
   std::size_t skipped_no_clearance = 0;     // SIP: too close to the mesh (or outside the bounds)
   std::size_t skipped_degenerate = 0;       // SIP: triangle without a normal
+  std::size_t sip_back_normal = 0;          // SIP (kAdmissible): kept viewpoints on the back normal
+  std::size_t sip_tilted = 0;               //   and inside the cone off either normal (the rest: front normal)
   std::size_t gtsp_vertices = 0;         // including the start
   std::size_t gtsp_clusters = 0;         // including the start's
   std::size_t set_cover_size = 0;        // oracle: greedy set cover size

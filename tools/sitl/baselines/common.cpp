@@ -69,6 +69,7 @@ std::string checkOptions(const BaselineOptions& o) {
   if (o.gtsp_work_units == 0) return "gtsp_work_units must be > 0";
   if (o.leg_work_units < 16) return "leg_work_units must be >= 16";
   if (o.max_gtsp_vertices < 2) return "max_gtsp_vertices must be >= 2";
+  if (o.sip_max_viewpoints < 1 || o.sip_max_viewpoints > 32768) return "sip_max_viewpoints must be in [1, 32768]";
   if (o.lazy_rounds < 0) return "lazy_rounds must be >= 0";
   if (!(o.dd_ratio >= 1.0)) return "dd_ratio must be >= 1";
   if (!(o.distance_step_m > 0) || o.cone_rings < 0 || o.ring_azimuths < 1 || !(o.dedupe_cell_m >= 0))
@@ -116,6 +117,80 @@ motion::Aabb regionBox(const VoxelGrid& grid, double extra_top_m) {
   const VoxelKey lo = grid.regionMin(), hi = grid.regionMax();
   const auto extra = static_cast<std::int32_t>(std::ceil(std::max(0.0, extra_top_m) / r - 1e-9));
   return {{lo.i * r, lo.j * r, lo.k * r}, {(hi.i + 1) * r, (hi.j + 1) * r, (hi.k + 1 + extra) * r}};
+}
+
+MeshInside::MeshInside(const VoxelGrid& grid, double ground_z_m)
+    : grid_(grid), lo_(grid.regionMin()), hi_(grid.regionMax()) {
+  nx_ = static_cast<std::size_t>(hi_.i - lo_.i + 1);
+  ny_ = static_cast<std::size_t>(hi_.j - lo_.j + 1);
+  const auto nz = static_cast<std::size_t>(hi_.k - lo_.k + 1);
+  const auto ground_k = static_cast<std::int32_t>(std::floor(ground_z_m / grid.resolution_m()));
+  reached_.assign(nx_ * ny_ * nz, 0);
+  std::vector<VoxelKey> queue;
+  const auto visit = [&](const VoxelKey& v) {
+    std::uint8_t& r = reached_[index(v)];
+    if (r != 0) return;
+    r = 1;
+    // The ground layer and below, and the mesh itself, are walls: marked, not flooded from.
+    if (v.k > ground_k && grid.state(v) != VoxelState::kInfrastructure) queue.push_back(v);
+  };
+  for (std::int32_t k = lo_.k; k <= hi_.k; ++k)
+    for (std::int32_t j = lo_.j; j <= hi_.j; ++j)
+      for (std::int32_t i = lo_.i; i <= hi_.i; ++i) {
+        const bool boundary = i == lo_.i || i == hi_.i || j == lo_.j || j == hi_.j || k == lo_.k || k == hi_.k;
+        const VoxelKey v{i, j, k};
+        if (k <= ground_k || grid.state(v) == VoxelState::kInfrastructure) reached_[index(v)] = 1;
+        else if (boundary) visit(v);
+      }
+  while (!queue.empty()) {
+    const VoxelKey v = queue.back();
+    queue.pop_back();
+    const VoxelKey next[6] = {{v.i - 1, v.j, v.k}, {v.i + 1, v.j, v.k}, {v.i, v.j - 1, v.k},
+                              {v.i, v.j + 1, v.k}, {v.i, v.j, v.k - 1}, {v.i, v.j, v.k + 1}};
+    for (const VoxelKey& w : next)
+      if (grid.inRegion(w)) visit(w);
+  }
+  inside_count_ = static_cast<std::size_t>(std::count(reached_.begin(), reached_.end(), std::uint8_t{0}));
+}
+
+bool MeshInside::inside(const Vec3& p) const {
+  const VoxelKey v = grid_.keyOf(p);
+  return grid_.inRegion(v) && reached_[index(v)] == 0;
+}
+
+std::vector<Vec3> coneDirections(const Vec3& n, double cone_rad) {
+  // "Up" in the plane normal to n (any perpendicular when n is vertical).
+  Vec3 up = Vec3::UnitZ() - n.z() * n;
+  if (up.norm() < 1e-6) up = Vec3::UnitX() - n.x() * n;
+  up.normalize();
+  const Vec3 side = n.cross(up);
+  constexpr double kQuarter = 0.7853981633974483;  // 45 degrees
+  constexpr int kAzimuthSteps[8] = {0, 1, -1, 2, -2, 3, -3, 4};
+  std::vector<Vec3> out{n};
+  for (const double fraction : {0.5, 0.95}) {
+    const double tilt = fraction * cone_rad;
+    for (const int step : kAzimuthSteps) {
+      const double phi = step * kQuarter;
+      const Vec3 across = std::cos(phi) * up + std::sin(phi) * side;
+      out.push_back((std::cos(tilt) * n + std::sin(tilt) * across).normalized());
+    }
+  }
+  return out;
+}
+
+bool centroidInView(const World& world, std::size_t self, const Vec3& c, const Vec3& p) {
+  const Vec3 d = p - c;
+  const double len_m = d.norm();
+  if (!(len_m > 0)) return true;
+  const Vec3 u = d / len_m;
+  // Step past obstacle hits (SIP does not know them) and the triangle itself.
+  double from_m = 1e-6;
+  for (;;) {
+    const RayHit h = world.raycast(c, u, len_m, from_m);
+    if (!h.hit) return true;
+    if (h.tag == SurfaceTag::kInfrastructure && h.triangle != self) return false;
+    from_m = h.distance_m + 1e-6;
+  }
 }
 
 Aim aimAt(const inspect::CameraModel& camera, const Vec3& p, const Vec3& aim) {

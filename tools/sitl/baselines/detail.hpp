@@ -41,6 +41,36 @@ double freeHeadroomM(const World& world, const VoxelGrid& grid, double wanted_m)
 // The grid's region in metres, raised by extra_top_m.
 motion::Aabb regionBox(const VoxelGrid& grid, double extra_top_m);
 
+// What SIP's mesh encloses: the free voxels of `grid`'s region (not infrastructure) above the
+// ground plane's layer that air from the region's boundary cannot reach through the
+// infrastructure voxels (the inside of a closed tank or silo). Obstacles are not walls here: SIP
+// does not know them (VoxelGrid's kEnclosed also counts space the terrain closes off).
+class MeshInside {
+ public:
+  MeshInside(const VoxelGrid& grid, double ground_z_m);
+  bool inside(const Vec3& p) const;
+  std::size_t insideVoxels() const { return inside_count_; }
+
+ private:
+  std::size_t index(const VoxelKey& v) const {
+    return (static_cast<std::size_t>(v.k - lo_.k) * ny_ + static_cast<std::size_t>(v.j - lo_.j)) * nx_ +
+           static_cast<std::size_t>(v.i - lo_.i);
+  }
+  const VoxelGrid& grid_;
+  VoxelKey lo_, hi_;
+  std::size_t nx_ = 0, ny_ = 0;
+  std::vector<std::uint8_t> reached_;  // 1: outside air (or blocked), 0: inside
+  std::size_t inside_count_ = 0;
+};
+
+// SIP's viewing directions for a triangle with unit normal n, best first: n itself, then two rings
+// inside the incidence cone (at 1/2 and 19/20 of cone_rad), 8 azimuths each, starting with the one
+// tilted furthest up and alternating either way round. Unit vectors.
+std::vector<Vec3> coneDirections(const Vec3& n, double cone_rad);
+// True when no infrastructure triangle other than `self` meets the segment from c (on triangle
+// `self`) to p: what SIP's mesh says about the line of sight (obstacles and the ground unknown).
+bool centroidInView(const World& world, std::size_t self, const Vec3& c, const Vec3& p);
+
 // The camera pose at p looking at `aim` as the options' mount allows; the axis is recomputed from
 // the pose's yaw and pitch, exactly as expectedFaces() does from a Stop.
 struct Aim {

@@ -4,6 +4,7 @@
 //   gatsbi-sitl-baselines [--scene NAME|FILE|all] [--planner oracle|sip|both] [--seed N]
 //                         [--resolution R] [--gtsp-work N] [--leg-work N] [--lazy-rounds N]
 //                         [--oracle-solve covering|setcover] [--takeoff X,Y,Z]
+//                         [--sip-viewpoints normal|admissible]
 //
 // Defaults are those of config/sitl.toml (1 m voxels, 2–5 m band, 20° cone, 30° half FOV,
 // vehicle radius 0.6 m + margin 0.5 m, take-off 3 m above home) and --scene all.
@@ -25,7 +26,8 @@ int usage() {
   std::fputs(
       "usage: gatsbi-sitl-baselines [--scene NAME|FILE|all] [--planner oracle|sip|both] [--seed N]\n"
       "                             [--resolution R] [--gtsp-work N] [--leg-work N] [--lazy-rounds N]\n"
-      "                             [--oracle-solve covering|setcover] [--takeoff X,Y,Z]\n",
+      "                             [--oracle-solve covering|setcover] [--takeoff X,Y,Z]\n"
+      "                             [--sip-viewpoints normal|admissible]\n",
       stderr);
   return 2;
 }
@@ -64,7 +66,7 @@ void printLine(const std::string& scene, const char* planner, const sitl::baseli
   j.add("expected_inspectable_voxels", r.expected_inspectable_voxels).add("expected_faces", r.expected_faces);
   j.add("unreachable_voxels", r.unreachable_voxels).add("viewpoints", r.viewpoints);
   j.add("skipped_viewpoints", r.skipped_viewpoints).add("skipped_inside_or_below", r.skipped_inside_or_below);
-  j.add("skipped_no_clearance", r.skipped_no_clearance).add("skipped_stops", r.skipped_stops);
+  j.add("skipped_no_clearance", r.skipped_no_clearance).add("sip_back_normal", r.sip_back_normal).add("sip_tilted", r.sip_tilted).add("skipped_stops", r.skipped_stops);
   j.add("collisions", r.collisions).add("unsafe_legs", r.unsafe_legs).add("gtsp_vertices", r.gtsp_vertices);
   j.add("set_cover_size", r.set_cover_size).add("set_cover_tour_m", r.set_cover_tour_m, 2);
   j.add("first_tour_m", r.first_tour_m, 2).add("final_tour_m", r.final_tour_m, 2);
@@ -99,6 +101,12 @@ int main(int argc, char** argv) {
     else if (a == "--gtsp-work") o.gtsp_work_units = std::strtoull(value().c_str(), nullptr, 10);
     else if (a == "--leg-work") o.leg_work_units = std::strtoull(value().c_str(), nullptr, 10);
     else if (a == "--lazy-rounds") o.lazy_rounds = std::atoi(value().c_str());
+    else if (a == "--sip-viewpoints") {
+      const std::string v = value();
+      if (v == "normal") o.sip_viewpoints = sitl::baselines::SipViewpoints::kNormal;
+      else if (v == "admissible") o.sip_viewpoints = sitl::baselines::SipViewpoints::kAdmissible;
+      else return usage();
+    }
     else if (a == "--takeoff") {
       double x = 0, y = 0, z = 0;
       if (std::sscanf(value().c_str(), "%lf,%lf,%lf", &x, &y, &z) != 3) return usage();

@@ -3,6 +3,8 @@
 // one viewpoint per infrastructure triangle, a TSP tour, legs planned against the mesh only.
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <string>
 
 #include "core/gtsp/solver.hpp"
 #include "tools/sitl/baselines/detail.hpp"
@@ -48,11 +50,25 @@ BaselinePlan planSipRoute(const Scene& scene, const VoxelGrid& truth, const Base
 
   BaselinePlan plan;
   BaselineReport& rep = plan.report;
-  // One viewpoint per infrastructure triangle: on the normal through the centroid, in the middle
-  // of the distance band (incidence 0, inside the cone), looking at the centroid.
+  // One viewpoint per infrastructure triangle, in the middle of the distance band, looking at the
+  // centroid: on the front normal through the centroid (incidence 0) when SIP's planner can stand
+  // there; else (kAdmissible) the first usable point in the incidence cone around the front
+  // normal, then around the back normal, from which the centroid is in view.
   const double standoff = 0.5 * (o.view.min_m + o.view.max_m);
+  const bool admissible = o.sip_viewpoints == SipViewpoints::kAdmissible;
+  const detail::MeshInside mesh_inside(*pgrid, scene.ground_z_m);
+  enum class Reject : std::uint8_t { kNone, kInsideOrBelow, kNoClearance };
+  const auto check = [&](const Vec3& p) {
+    if (truth.state(truth.keyOf(p)) == VoxelState::kInfrastructure || mesh_inside.inside(p) ||
+        p.z() < scene.ground_z_m)
+      return Reject::kInsideOrBelow;
+    if (!mesh_checker.pointFree(toMotion(p))) return Reject::kNoClearance;
+    return Reject::kNone;
+  };
   std::vector<Vec3> positions, aims;
-  for (const Triangle& t : scene.world.triangles()) {
+  const std::span<const Triangle> tris = scene.world.triangles();
+  for (std::size_t ti = 0; ti < tris.size(); ++ti) {
+    const Triangle& t = tris[ti];
     if (t.tag != SurfaceTag::kInfrastructure) continue;
     const Vec3 n = t.normal();
     if (!(n.squaredNorm() > 0.5)) {
@@ -60,23 +76,43 @@ BaselinePlan planSipRoute(const Scene& scene, const VoxelGrid& truth, const Base
       continue;
     }
     const Vec3 c = (t.a_enu_m + t.b_enu_m + t.c_enu_m) / 3.0;
-    const Vec3 p = c + standoff * n;
-    if (truth.state(truth.keyOf(p)) == VoxelState::kInfrastructure || p.z() < scene.ground_z_m) {
-      ++rep.skipped_inside_or_below;
+    const Vec3 front = c + standoff * n;
+    const Reject front_reject = check(front);
+    std::optional<Vec3> chosen;
+    if (front_reject == Reject::kNone) chosen = front;
+    for (int side = 0; admissible && !chosen && side < 2; ++side) {
+      const std::vector<Vec3> dirs = detail::coneDirections(side == 0 ? n : Vec3(-n), o.view.cone_rad);
+      for (std::size_t d = side == 0 ? 1 : 0; d < dirs.size(); ++d) {  // the front normal is tried
+        const Vec3 p = c + standoff * dirs[d];
+        if (check(p) == Reject::kNone && detail::centroidInView(scene.world, ti, c, p)) {
+          chosen = p;
+          ++(d == 0 ? rep.sip_back_normal : rep.sip_tilted);
+          break;
+        }
+      }
+    }
+    if (!chosen) {
+      ++(front_reject == Reject::kInsideOrBelow ? rep.skipped_inside_or_below : rep.skipped_no_clearance);
       continue;
     }
-    if (!mesh_checker.pointFree(toMotion(p))) {
-      ++rep.skipped_no_clearance;
-      continue;
-    }
-    positions.push_back(p);
+    positions.push_back(*chosen);
     aims.push_back(c);
   }
   rep.skipped_viewpoints = rep.skipped_degenerate + rep.skipped_inside_or_below + rep.skipped_no_clearance;
   rep.viewpoints = positions.size();
-  if (positions.empty()) return failed(BaselineStatus::kNothingInspectable, "every SIP viewpoint was skipped");
-  if (static_cast<std::int64_t>(positions.size()) + 1 > o.max_gtsp_vertices)
-    return failed(BaselineStatus::kTooLarge, std::to_string(positions.size()) + " SIP viewpoints exceed max_gtsp_vertices");
+  const auto refuse = [&](BaselineStatus s, const std::string& why) {
+    BaselinePlan f = failed(s, why);
+    f.report = rep;
+    return f;
+  };
+  if (positions.empty())
+    return refuse(BaselineStatus::kNothingInspectable,
+                  "every SIP viewpoint was skipped (" + std::to_string(rep.skipped_inside_or_below) +
+                      " inside the mesh or below the ground, " + std::to_string(rep.skipped_no_clearance) +
+                      " without clearance, " + std::to_string(rep.skipped_degenerate) + " degenerate)");
+  if (static_cast<std::int64_t>(positions.size()) > o.sip_max_viewpoints)
+    return refuse(BaselineStatus::kTooLarge, std::to_string(positions.size()) + " SIP viewpoints exceed sip_max_viewpoints " +
+                                                 std::to_string(o.sip_max_viewpoints));
 
   // TSP: singleton clusters and a start vertex at the take-off point.
   gtsp::SolverConfig cfg;
