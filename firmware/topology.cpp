@@ -72,6 +72,10 @@ MissionConfig missionConfigFrom(const config::Params& p) {
 vlp16::ReceiverConfig receiverConfigFrom(const config::Params& p) {
   vlp16::ReceiverConfig c;
   c.decode.keep_no_return = p.lidar.no_return_free_m > 0;
+  // One pose per firing sequence of the 16 lasers instead of per laser: at most 27.6 µs of time
+  // error, 0.3 mm at 10 m/s and 0.4 mm at 10 m range turning at 90°/s, far below the sensor's
+  // ±3 cm; the per-point lookups (binary search, slerp) were ~30 % of a SITL run's time.
+  c.scan.deskew_interval_us = vlp16::kFiringCycle_us;
   return c;
 }
 

@@ -90,11 +90,27 @@ double interpolatedAzimuth_cdeg(const DataPacket& packet, unsigned block, unsign
   return azimuth;
 }
 
+namespace {
+// cos and sin of each laser's vertical angle, computed once with the same expressions as before,
+// so points are bit-identical; one sincos per point is left, for the azimuth.
+struct LaserTrig {
+  std::array<double, kLaserCount> cos_omega{}, sin_omega{};
+  LaserTrig() {
+    for (unsigned l = 0; l < kLaserCount; ++l) {
+      const double omega = kVerticalAngle_deg[l] * kDegToRad;
+      cos_omega[l] = std::cos(omega);
+      sin_omega[l] = std::sin(omega);
+    }
+  }
+};
+const LaserTrig kLaserTrig;
+}  // namespace
+
 SensorXyz sensorXyz(double distance_m, unsigned laser_id, double azimuth_cdeg) {
-  const double omega = kVerticalAngle_deg[laser_id % kLaserCount] * kDegToRad;
+  const unsigned l = laser_id % kLaserCount;
   const double alpha = azimuth_cdeg * kCdegToRad;
-  const double horizontal = distance_m * std::cos(omega);
-  return {horizontal * std::sin(alpha), horizontal * std::cos(alpha), distance_m * std::sin(omega)};
+  const double horizontal = distance_m * kLaserTrig.cos_omega[l];
+  return {horizontal * std::sin(alpha), horizontal * std::cos(alpha), distance_m * kLaserTrig.sin_omega[l]};
 }
 
 ReturnTag returnTag(ReturnMode mode, unsigned block) {

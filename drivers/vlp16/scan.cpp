@@ -44,7 +44,8 @@ RigidTransform RigidTransform::then(const RigidTransform& next) const {
   return out;
 }
 
-DeskewResult deskew(std::span<Point> points, double reference_time_us, const PoseSource& poses) {
+DeskewResult deskew(std::span<Point> points, double reference_time_us, const PoseSource& poses, double pose_interval_us) {
+  const bool binned = pose_interval_us > 0 && std::isfinite(pose_interval_us);
   DeskewResult result;
   RigidTransform reference;
   if (!poses.sensorPoseAt(reference_time_us, reference)) {
@@ -59,11 +60,13 @@ DeskewResult deskew(std::span<Point> points, double reference_time_us, const Pos
   double cached_time_us = 0;
   RigidTransform point_to_reference;
   for (Point& p : points) {
-    if (!have_cached || p.time_us != cached_time_us) {
+    // The pose is taken at the point's own time, or with binning at the middle of its interval.
+    const double key_us = binned ? std::floor(p.time_us / pose_interval_us) : p.time_us;
+    if (!have_cached || key_us != cached_time_us) {
       RigidTransform at_point;
-      cached_ok = poses.sensorPoseAt(p.time_us, at_point);
+      cached_ok = poses.sensorPoseAt(binned ? (key_us + 0.5) * pose_interval_us : p.time_us, at_point);
       if (cached_ok) point_to_reference = at_point.then(fixed_to_reference);
-      cached_time_us = p.time_us;
+      cached_time_us = key_us;
       have_cached = true;
     }
     if (!cached_ok) {
@@ -151,7 +154,7 @@ void ScanAssembler::emit(bool complete) {
   scan.complete = complete;
   scan.dropped_points = dropped_;
   if (poses_ != nullptr && size_ > 0) {
-    const DeskewResult d = deskew(scan.points, scan.end_time_us, *poses_);
+    const DeskewResult d = deskew(scan.points, scan.end_time_us, *poses_, config_.deskew_interval_us);
     scan.deskewed = d.corrected > 0;
     scan.deskew_missing_pose = d.missing_pose;
     counters_.deskew_missing_pose += d.missing_pose;

@@ -43,8 +43,10 @@ struct DeskewResult {
 };
 
 // Moves every point from the sensor frame at its own firing time into the sensor frame at
-// reference_time_us, using the pose at both times.
-DeskewResult deskew(std::span<Point> points, double reference_time_us, const PoseSource& poses);
+// reference_time_us, using the pose at both times. With pose_interval_us > 0 the points whose
+// times fall in the same interval [k·T, (k+1)·T) share the pose at its middle (k + ½)·T: one pose
+// lookup per interval instead of per firing, at most T/2 of time error per point.
+DeskewResult deskew(std::span<Point> points, double reference_time_us, const PoseSource& poses, double pose_interval_us = 0.0);
 
 struct Scan {
   std::span<Point> points;   // valid until the callback returns
@@ -66,6 +68,8 @@ class ScanSink {
 struct ScanConfig {
   std::size_t capacity_points = kDefaultScanCapacityPoints;
   double cut_azimuth_deg = 0.0;  // revolutions start when the azimuth passes this angle
+  // Deskew: 0 looks the pose up at each firing time; T > 0 once per interval of T µs (see deskew).
+  double deskew_interval_us = 0.0;
 };
 
 struct ScanCounters {

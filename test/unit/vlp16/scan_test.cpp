@@ -310,6 +310,48 @@ TEST(Vlp16Deskew, AssemblerDeskewsEachScanToItsLastFiring) {
   }
 }
 
+TEST(Vlp16Deskew, BinnedPosesAreLookedUpOncePerIntervalAndStayWithinHalfAnInterval) {
+  // 10 m/s along y, 1 rad/s yaw: points of one firing sequence (16 lasers 2.304 µs apart) share
+  // the pose at the middle of their 55.296 µs interval.
+  const ConstantMotion motion({0.0, 10.0, 0.0}, 1.0);
+  const double interval_us = kFiringCycle_us;
+  std::vector<Point> exact, binned;
+  for (int seq = 0; seq < 20; ++seq) {
+    for (int l = 0; l < 16; ++l) {
+      Point p;
+      p.time_us = seq * kFiringCycle_us + l * kLaserInterval_us + 1e-3;  // inside interval seq
+      p.x_m = 3.0f;
+      p.y_m = 4.0f;
+      p.z_m = 0.5f;
+      exact.push_back(p);
+    }
+  }
+  binned = exact;
+  const double reference_us = exact.back().time_us;
+  motion.calls = 0;
+  deskew(exact, reference_us, motion);
+  const int exact_lookups = static_cast<int>(motion.calls);
+  motion.calls = 0;
+  const DeskewResult r = deskew(binned, reference_us, motion, interval_us);
+  EXPECT_EQ(r.corrected, binned.size());
+  EXPECT_EQ(exact_lookups, 1 + 320);
+  EXPECT_EQ(static_cast<int>(motion.calls), 1 + 20);
+  // The time error is at most T/2 = 27.6 µs: 0.28 mm of travel plus 27.6 µrad × 5 m of turn.
+  double worst = 0.0;
+  for (std::size_t i = 0; i < exact.size(); ++i) {
+    worst = std::max(worst, static_cast<double>(std::hypot(exact[i].x_m - binned[i].x_m, exact[i].y_m - binned[i].y_m, exact[i].z_m - binned[i].z_m)));
+  }
+  EXPECT_LT(worst, 0.5e-3);
+  EXPECT_GT(worst, 1e-5);  // really binned, not the exact poses
+  // Within each interval, the points sit as if all fired at its middle.
+  RigidTransform mid, ref;
+  ASSERT_TRUE(motion.sensorPoseAt(0.5 * interval_us, mid));
+  ASSERT_TRUE(motion.sensorPoseAt(reference_us, ref));
+  const auto q = mid.then(ref.inverse()).apply({3.0, 4.0, 0.5});
+  EXPECT_NEAR(binned[0].x_m, q[0], 1e-5);
+  EXPECT_NEAR(binned[15].y_m, q[1], 1e-5);
+}
+
 TEST(Vlp16Deskew, TransformAlgebra) {
   RigidTransform a;
   const double c = std::cos(0.3), s = std::sin(0.3);
