@@ -85,6 +85,7 @@ map::MapConfig mapConfigFrom(const config::Params& p) {
   c.max_range_m = p.map.max_range_m;
   c.memory_mib = static_cast<double>(p.exec.map_share_mib);
   c.segmentation.ground_height_m = p.map.ground_height_m;
+  c.pin_infrastructure_hits = static_cast<int>(p.map.pin_infrastructure_hits);
   return c;
 }
 

@@ -140,6 +140,8 @@ constexpr std::array kSchema{
                "Returns beyond this range are not integrated into the map."),
     floatParam(GATSBI_PARAM(map, ground_height_m), "m", 0.0, -1000.0, 1000.0,
                "Height of the ground plane in the ENU frame; the map ignores space below it."),
+    intParam(GATSBI_PARAM(map, pin_infrastructure_hits), "scans", 2, 0, 100,
+             "An infrastructure voxel hit in this many scans (net of misses) stays occupied: a thin or curved surface crossing a voxel lets most rays through, and its faces would flicker. 0: OctoMap's rule."),
     // [planner]
     floatParam(GATSBI_PARAM(planner, dd), "ratio", 1.25, 1.0, 10.0,
                "Discrepancy DD: re-solve when the first leg's RRT* length exceeds DD x Euclidean."),

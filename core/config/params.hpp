@@ -118,6 +118,7 @@ struct Params {
     double resolution_m = 0.0;
     double max_range_m = 0.0;
     double ground_height_m = 0.0;
+    std::uint32_t pin_infrastructure_hits = 0;
     bool operator==(const Map&) const = default;
   } map;
 

@@ -444,6 +444,10 @@ void SemanticMap::applyConfig(const MapConfig& in) {
   c.keep_radius_m = clampSetting(in.keep_radius_m, 0.0, 1e5, 30.0, "keep_radius_m", p);
   c.high_water = clampSetting(in.high_water, 0.1, 1.0, 0.9, "high_water", p);
   c.low_water = clampSetting(in.low_water, 0.05, c.high_water, 0.6, "low_water", p);
+  if (in.pin_infrastructure_hits < 0 || in.pin_infrastructure_hits > 100) {
+    p += "pin_infrastructure_hits: " + std::to_string(in.pin_infrastructure_hits) + " outside [0, 100], using 0\n";
+    c.pin_infrastructure_hits = 0;
+  }
   c.batch_updates = std::clamp<std::size_t>(in.batch_updates, kMinBatch, std::size_t{1} << 26);
   c.max_points_per_pass = std::clamp<std::size_t>(in.max_points_per_pass, kMinPoints, std::size_t{1} << 24);
   if (in.mission_volume_enu_m && !in.mission_volume_enu_m->valid()) {
@@ -464,6 +468,9 @@ void SemanticMap::applyConfig(const MapConfig& in) {
   clamp_min_log_ = logOddsOf(c.clamp_min);
   clamp_max_log_ = logOddsOf(c.clamp_max);
   occ_log_ = logOddsOf(c.occupancy_threshold);
+  // Just under n hits' worth, so that n hits reach it despite float rounding; above the threshold.
+  pin_log_ = c.pin_infrastructure_hits > 0 ? std::max(occ_log_ + 1e-3f, static_cast<float>(c.pin_infrastructure_hits) * hit_log_ - 1e-3f)
+                                           : std::numeric_limits<float>::infinity();
 
   if (c.mission_volume_enu_m) {
     has_mission_ = true;
@@ -1332,6 +1339,12 @@ bool SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
       if (v > clamp_max_log_) v = clamp_max_log_;
     }
     if (code & detail::kInfraFlag) s |= SemanticNode::kInfraBit;
+    if ((s & (SemanticNode::kInfraBit | SemanticNode::kPinnedBit)) == SemanticNode::kInfraBit && v >= pin_log_) {
+      s |= SemanticNode::kPinnedBit;
+      counters_.pinned_voxels += voxels;
+    }
+  } else if (s & SemanticNode::kPinnedBit) {
+    counters_.pinned_misses += voxels;  // surface stays: nothing changes
   } else {
     if (!(v <= clamp_min_log_)) {
       v += miss_log_;

@@ -34,6 +34,12 @@ struct MapConfig {
   double clamp_min = 0.1192;
   double clamp_max = 0.971;
   double occupancy_threshold = 0.5;
+  // Surface pinning (0 = off, OctoMap's semantics): an infrastructure voxel hit in this many scans
+  // net (log-odds ≥ n · hit) stays occupied, misses no longer lower it. A 1 m voxel that a thin or
+  // curved surface only crosses lets most rays through, so under OctoMap's rule it flickers
+  // between occupied and free, and the faces beside it appear and vanish. A static structure does
+  // not move; a hit means surface inside the voxel.
+  int pin_infrastructure_hits = 0;
 
   double memory_mib = 64.0;     // the map's share of the arena: tree + scratch, never exceeded
   // Scratch inside the share (taken at construction): the free-space bitset and the update batch.
@@ -116,6 +122,8 @@ struct MapCounters {
   std::uint64_t dropped_far_voxels = 0;   // known voxels turned unknown to stay in budget
   std::uint64_t alloc_failures = 0;       // std::bad_alloc caught (scratch at construction only)
   std::uint64_t pool_refusals = 0;        // tree pool requests refused (cap reached or heap refused a chunk)
+  std::uint64_t pinned_voxels = 0;        // infrastructure voxels pinned occupied (pin_infrastructure_hits)
+  std::uint64_t pinned_misses = 0;        // miss updates a pinned voxel ignored
 };
 
 struct MemoryStats {
@@ -302,6 +310,7 @@ class SemanticMap {
   double res_m_ = 1.0;
   double inv_res_ = 1.0;
   float hit_log_ = 0, miss_log_ = 0, clamp_min_log_ = 0, clamp_max_log_ = 0, occ_log_ = 0;
+  float pin_log_ = std::numeric_limits<float>::infinity();  // pin_infrastructure_hits · hit, or never
   Segmenter segmenter_;
   SemanticOcTree tree_;
 

@@ -24,6 +24,7 @@ class SemanticNode : public octomap::OcTreeNode {
  public:
   static constexpr std::uint8_t kFaceMask = 0x3F;   // faces inspected
   static constexpr std::uint8_t kInfraBit = 0x80;   // infrastructure (BN / BI when occupied)
+  static constexpr std::uint8_t kPinnedBit = 0x40;  // surface pinned occupied (MapConfig::pin_infrastructure_hits)
   static constexpr std::uint8_t kCoarseFlag = 0x01; // value is a conservative summary of a coarsened block
 
   std::uint8_t semantic() const { return semantic_; }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
@@ -168,6 +169,38 @@ TEST(MapIntegrate, ObstacleSeenLaterAsFreeBecomesFree) {
   for (int n = 0; n < 4; ++n) integrate(m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(9.5f, 0.5f, 0.5f)});
   EXPECT_EQ(m.label({5, 0, 0}), Label::kFree);
   EXPECT_EQ(m.recountLabels(), m.counts());
+}
+
+TEST(MapIntegrate, PinnedSurfaceVoxelsStayOccupiedWhenRaysPassThrough) {
+  // A thin surface crossing voxel (5, 0, 0): two scans hit it, later scans pass through it.
+  const auto run = [](int pin_hits, PointClass cls, int hits) {
+    MapConfig c = config(1.0);
+    c.pin_infrastructure_hits = pin_hits;
+    auto m = std::make_unique<SemanticMap>(c);
+    for (int n = 0; n < hits; ++n) integrate(*m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(5.5f, 0.5f, 0.5f)}, {cls});
+    for (int n = 0; n < 12; ++n) integrate(*m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(9.5f, 0.5f, 0.5f)}, {PointClass::kObstacle});
+    EXPECT_EQ(m->recountLabels(), m->counts());
+    return m;
+  };
+  // OctoMap's rule (0): the misses free it.
+  EXPECT_EQ(run(0, PointClass::kInfrastructure, 2)->label({5, 0, 0}), Label::kFree);
+  // Pinned after two hit scans: it stays BN, and the misses are counted.
+  const auto pinned = run(2, PointClass::kInfrastructure, 2);
+  EXPECT_EQ(pinned->label({5, 0, 0}), Label::kInfraUninspected);
+  EXPECT_EQ(pinned->counters().pinned_voxels, 1u);
+  EXPECT_EQ(pinned->counters().pinned_misses, 12u);
+  // One hit is not enough for a pin of two.
+  EXPECT_EQ(run(2, PointClass::kInfrastructure, 1)->label({5, 0, 0}), Label::kFree);
+  // Obstacles are never pinned (trees, vehicles, people may move).
+  const auto obstacle = run(2, PointClass::kObstacle, 3);
+  EXPECT_EQ(obstacle->label({5, 0, 0}), Label::kFree);
+  EXPECT_EQ(obstacle->counters().pinned_voxels, 0u);
+  // Out of range: reported and off.
+  MapConfig bad = config(1.0);
+  bad.pin_infrastructure_hits = -1;
+  SemanticMap m(bad);
+  EXPECT_NE(m.configProblems().find("pin_infrastructure_hits"), std::string::npos);
+  EXPECT_EQ(m.config().pin_infrastructure_hits, 0);
 }
 
 // ---------------------------------------------------------------------------------------------
