@@ -128,8 +128,8 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
       blacklist_(1 << 14),
       frontier_tried_(1 << 15),
       struck_(1 << 14),
-      given_up_(1 << 14),
-      observed_(1 << 14) {
+      observed_(1 << 14),
+      given_up_(1 << 14) {
   breadcrumbs_.resize(std::max<std::size_t>(settings.breadcrumb_capacity, 2));
   viewpoint_scratch_.resize(static_cast<std::size_t>(capacityFor(settings).max_vertices));
   tour_.reserve(viewpoint_scratch_.size());

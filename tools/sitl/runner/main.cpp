@@ -659,6 +659,22 @@ int main(int argc, char** argv) {
       if (grid->state({v.index.i, v.index.j, v.index.k}) == sitl::VoxelState::kInfrastructure) ++map_infra_in_truth;
     }
   }
+  // Inspectable voxels left uninspected, by what the onboard map says they are: unknown or free
+  // (never mapped as surface: exploration), obstacle (mislabelled), BN (known, not yet flown to or
+  // missed), BI (the planner booked it, but no picture meets the rule on the true surface).
+  std::array<std::size_t, map::kLabelCount> left_by_label{};
+  {
+    std::vector<std::uint8_t> voxel_inspectable(static_cast<std::size_t>(voxel_ids), 0);
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      if (insp[f].inspectable) voxel_inspectable[static_cast<std::size_t>(face_voxel[f])] = 1;
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      const auto id = static_cast<std::size_t>(face_voxel[f]);
+      if (voxel_inspectable[id] == 0 || voxel_done[id] != 0) continue;
+      voxel_inspectable[id] = 0;  // count each voxel once
+      const map::Label l = topo.semanticMap().label(map::VoxelIndex{faces[f].voxel.i, faces[f].voxel.j, faces[f].voxel.k});
+      ++left_by_label[static_cast<std::size_t>(l)];
+    }
+  }
   const std::string sha = fileSha256(log_path);
   const auto& mc = topo.semanticMap().counts();
   const double inspected_pct = counts.inspectable_voxels == 0 ? 0.0 : 100.0 * inspected_voxels / counts.inspectable_voxels;
@@ -721,6 +737,11 @@ int main(int argc, char** argv) {
     << ", \"plan_wait_s\": " << num(topo.mission().counters().plan_waits * frame_us * 1e-6, 1)
     << ", \"exposed_faces\": " << counts.exposed_faces << ", \"inspectable_faces\": " << counts.inspectable_faces
     << ", \"map_infrastructure_voxels\": " << (mc.infra_uninspected + mc.infra_inspected)
+    << ", \"uninspected_by_map_label\": {\"unknown\": " << left_by_label[static_cast<std::size_t>(map::Label::kUnknown)]
+    << ", \"free\": " << left_by_label[static_cast<std::size_t>(map::Label::kFree)]
+    << ", \"obstacle\": " << left_by_label[static_cast<std::size_t>(map::Label::kObstacle)]
+    << ", \"bn\": " << left_by_label[static_cast<std::size_t>(map::Label::kInfraUninspected)]
+    << ", \"bi\": " << left_by_label[static_cast<std::size_t>(map::Label::kInfraInspected)] << "}"
     << ", \"map_infrastructure_in_truth\": " << map_infra_in_truth << ", \"map_infrastructure_listed\": " << map_infra_total
     << ", \"map_bn_voxels\": " << mc.infra_uninspected << ", \"map_bi_voxels\": " << mc.infra_inspected
     << ", \"map_obstacle_voxels\": " << mc.obstacle << ", \"map_free_voxels\": " << mc.free
