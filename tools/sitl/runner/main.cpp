@@ -486,6 +486,9 @@ int main(int argc, char** argv) {
 
   // --- run folder tables ---
   std::ofstream path_csv(dir + "path.csv"), coverage_csv(dir + "coverage.csv"), captures_csv(dir + "captures.csv");
+  double min_clearance_m = 4.0, min_clearance_t_s = -1.0, closer_than_radius_s = 0.0;
+  // Take-off and landing sit on the ground voxels; clearance counts from one voxel above them.
+  const double ground_clear_z_m = scene->ground_z_m + grid->resolution_m() + params.vehicle.radius_m + params.vehicle.safety_margin_m;
   path_csv << "t_s,x_m,y_m,z_m\n";
   coverage_csv << "t_s,distance_m,inspected,inspectable\n";
   captures_csv << "t_s,x_m,y_m,z_m,axis_x,axis_y,axis_z,image\n";
@@ -574,6 +577,14 @@ int main(int argc, char** argv) {
     }
     last_pos = pos;
     if (t % 100'000 == 0) {
+      // Closest approach of the flown path to the true structure and obstacles (armed, above the
+      // ground plane's own layer): the clearance the vehicle really kept, against the
+      // vehicle.radius_m + safety_margin_m it plans with.
+      if (ap.armed() && pos.z() >= ground_clear_z_m) {
+        const double d = grid->distanceToOccupied(pos, 4.0);
+        if (d < min_clearance_m) min_clearance_m = d, min_clearance_t_s = t * 1e-6;
+        if (d < params.vehicle.radius_m) closer_than_radius_s += 0.1;
+      }
       char b[128];
       std::snprintf(b, sizeof b, "%.2f,%.3f,%.3f,%.3f\n", t * 1e-6, pos.x(), pos.y(), pos.z());
       path_csv << b;
@@ -737,6 +748,8 @@ int main(int argc, char** argv) {
     << ", \"plan_wait_s\": " << num(topo.mission().counters().plan_waits * frame_us * 1e-6, 1)
     << ", \"exposed_faces\": " << counts.exposed_faces << ", \"inspectable_faces\": " << counts.inspectable_faces
     << ", \"map_infrastructure_voxels\": " << (mc.infra_uninspected + mc.infra_inspected)
+    << ", \"min_clearance_m\": " << num(min_clearance_m, 3) << ", \"min_clearance_t_s\": " << num(min_clearance_t_s, 1)
+    << ", \"closer_than_radius_s\": " << num(closer_than_radius_s, 1)
     << ", \"uninspected_by_map_label\": {\"unknown\": " << left_by_label[static_cast<std::size_t>(map::Label::kUnknown)]
     << ", \"free\": " << left_by_label[static_cast<std::size_t>(map::Label::kFree)]
     << ", \"obstacle\": " << left_by_label[static_cast<std::size_t>(map::Label::kObstacle)]
