@@ -14,10 +14,11 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   PlannerSettings s;
   s.mode = p.mission.planner == config::MissionPlanner::kFrontier ? PlannerMode::kFrontier : PlannerMode::kGatsbi;
   s.candidates = inspect::candidateConfigFromParams(p);
-  // Viewpoints keep the vehicle's clearance even when it hovers up to the capture tolerance off them.
-  s.candidates.clearance_m += p.mission.capture_tolerance_m;
-  // ... and still inspect what they were planned for from anywhere inside it, the heading off by up
-  // to the yaw tolerance.
+  // Viewpoints keep the clearance the paths keep (vehicle radius + safety margin, the CONTRACT's
+  // "collision-free position"): hovering up to the capture tolerance off one eats into the
+  // safety margin as a path's tracking error does (a leg that starts that close escapes first).
+  // They still inspect what they were planned for from anywhere inside the tolerance, the heading
+  // off by up to the yaw tolerance.
   s.candidates.margin_position_m = p.mission.capture_tolerance_m;
   s.candidates.margin_fov_rad += p.mission.capture_yaw_tolerance_deg * (3.14159265358979323846 / 180.0);
   s.candidates.horizon_m = p.planner.horizon_m;
