@@ -86,6 +86,7 @@ map::MapConfig mapConfigFrom(const config::Params& p) {
   c.memory_mib = static_cast<double>(p.exec.map_share_mib);
   c.segmentation.ground_height_m = p.map.ground_height_m;
   c.pin_infrastructure_hits = static_cast<int>(p.map.pin_infrastructure_hits);
+  c.pin_obstacle_hits = static_cast<int>(p.map.pin_obstacle_hits);
   return c;
 }
 

@@ -142,6 +142,8 @@ constexpr std::array kSchema{
                "Height of the ground plane in the ENU frame; the map ignores space below it."),
     intParam(GATSBI_PARAM(map, pin_infrastructure_hits), "scans", 2, 0, 100,
              "An infrastructure voxel hit in this many scans (net of misses) stays occupied: a thin or curved surface crossing a voxel lets most rays through, and its faces would flicker. 0: OctoMap's rule."),
+    intParam(GATSBI_PARAM(map, pin_obstacle_hits), "scans", 2, 0, 100,
+             "The same for obstacles (trees, terrain): a flickering one would let paths through it. Anything that moves leaves blocked space behind. 0: OctoMap's rule."),
     // [planner]
     floatParam(GATSBI_PARAM(planner, dd), "ratio", 1.25, 1.0, 10.0,
                "Discrepancy DD: re-solve when the first leg's RRT* length exceeds DD x Euclidean."),

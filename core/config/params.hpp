@@ -119,6 +119,7 @@ struct Params {
     double max_range_m = 0.0;
     double ground_height_m = 0.0;
     std::uint32_t pin_infrastructure_hits = 0;
+    std::uint32_t pin_obstacle_hits = 0;
     bool operator==(const Map&) const = default;
   } map;
 

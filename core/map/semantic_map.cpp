@@ -448,6 +448,10 @@ void SemanticMap::applyConfig(const MapConfig& in) {
     p += "pin_infrastructure_hits: " + std::to_string(in.pin_infrastructure_hits) + " outside [0, 100], using 0\n";
     c.pin_infrastructure_hits = 0;
   }
+  if (in.pin_obstacle_hits < 0 || in.pin_obstacle_hits > 100) {
+    p += "pin_obstacle_hits: " + std::to_string(in.pin_obstacle_hits) + " outside [0, 100], using 0\n";
+    c.pin_obstacle_hits = 0;
+  }
   c.batch_updates = std::clamp<std::size_t>(in.batch_updates, kMinBatch, std::size_t{1} << 26);
   c.max_points_per_pass = std::clamp<std::size_t>(in.max_points_per_pass, kMinPoints, std::size_t{1} << 24);
   if (in.mission_volume_enu_m && !in.mission_volume_enu_m->valid()) {
@@ -469,8 +473,11 @@ void SemanticMap::applyConfig(const MapConfig& in) {
   clamp_max_log_ = logOddsOf(c.clamp_max);
   occ_log_ = logOddsOf(c.occupancy_threshold);
   // Just under n hits' worth, so that n hits reach it despite float rounding; above the threshold.
-  pin_log_ = c.pin_infrastructure_hits > 0 ? std::max(occ_log_ + 1e-3f, static_cast<float>(c.pin_infrastructure_hits) * hit_log_ - 1e-3f)
-                                           : std::numeric_limits<float>::infinity();
+  const auto pinAt = [&](int hits) {
+    return hits > 0 ? std::max(occ_log_ + 1e-3f, static_cast<float>(hits) * hit_log_ - 1e-3f) : std::numeric_limits<float>::infinity();
+  };
+  pin_log_ = pinAt(c.pin_infrastructure_hits);
+  pin_obstacle_log_ = pinAt(c.pin_obstacle_hits);
 
   if (c.mission_volume_enu_m) {
     has_mission_ = true;
@@ -1339,7 +1346,7 @@ bool SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
       if (v > clamp_max_log_) v = clamp_max_log_;
     }
     if (code & detail::kInfraFlag) s |= SemanticNode::kInfraBit;
-    if ((s & (SemanticNode::kInfraBit | SemanticNode::kPinnedBit)) == SemanticNode::kInfraBit && v >= pin_log_) {
+    if (!(s & SemanticNode::kPinnedBit) && v >= ((s & SemanticNode::kInfraBit) ? pin_log_ : pin_obstacle_log_)) {
       s |= SemanticNode::kPinnedBit;
       counters_.pinned_voxels += voxels;
     }

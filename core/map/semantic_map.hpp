@@ -40,6 +40,10 @@ struct MapConfig {
   // between occupied and free, and the faces beside it appear and vanish. A static structure does
   // not move; a hit means surface inside the voxel.
   int pin_infrastructure_hits = 0;
+  // The same for obstacle voxels (0 = off): trees, terrain and walls are as thin or curved, and a
+  // flickering one lets paths through it. Something that moves (traffic on a deck) leaves pinned
+  // voxels behind it: blocked space, never a path through something solid.
+  int pin_obstacle_hits = 0;
 
   double memory_mib = 64.0;     // the map's share of the arena: tree + scratch, never exceeded
   // Scratch inside the share (taken at construction): the free-space bitset and the update batch.
@@ -122,7 +126,7 @@ struct MapCounters {
   std::uint64_t dropped_far_voxels = 0;   // known voxels turned unknown to stay in budget
   std::uint64_t alloc_failures = 0;       // std::bad_alloc caught (scratch at construction only)
   std::uint64_t pool_refusals = 0;        // tree pool requests refused (cap reached or heap refused a chunk)
-  std::uint64_t pinned_voxels = 0;        // infrastructure voxels pinned occupied (pin_infrastructure_hits)
+  std::uint64_t pinned_voxels = 0;        // voxels pinned occupied (pin_infrastructure_hits, pin_obstacle_hits)
   std::uint64_t pinned_misses = 0;        // miss updates a pinned voxel ignored
 };
 
@@ -311,6 +315,7 @@ class SemanticMap {
   double inv_res_ = 1.0;
   float hit_log_ = 0, miss_log_ = 0, clamp_min_log_ = 0, clamp_max_log_ = 0, occ_log_ = 0;
   float pin_log_ = std::numeric_limits<float>::infinity();  // pin_infrastructure_hits · hit, or never
+  float pin_obstacle_log_ = std::numeric_limits<float>::infinity();  // pin_obstacle_hits · hit, or never
   Segmenter segmenter_;
   SemanticOcTree tree_;
 

@@ -173,9 +173,10 @@ TEST(MapIntegrate, ObstacleSeenLaterAsFreeBecomesFree) {
 
 TEST(MapIntegrate, PinnedSurfaceVoxelsStayOccupiedWhenRaysPassThrough) {
   // A thin surface crossing voxel (5, 0, 0): two scans hit it, later scans pass through it.
-  const auto run = [](int pin_hits, PointClass cls, int hits) {
+  const auto run = [](int pin_hits, PointClass cls, int hits, int pin_obstacle_hits = 0) {
     MapConfig c = config(1.0);
     c.pin_infrastructure_hits = pin_hits;
+    c.pin_obstacle_hits = pin_obstacle_hits;
     auto m = std::make_unique<SemanticMap>(c);
     for (int n = 0; n < hits; ++n) integrate(*m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(5.5f, 0.5f, 0.5f)}, {cls});
     for (int n = 0; n < 12; ++n) integrate(*m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(9.5f, 0.5f, 0.5f)}, {PointClass::kObstacle});
@@ -191,16 +192,23 @@ TEST(MapIntegrate, PinnedSurfaceVoxelsStayOccupiedWhenRaysPassThrough) {
   EXPECT_EQ(pinned->counters().pinned_misses, 12u);
   // One hit is not enough for a pin of two.
   EXPECT_EQ(run(2, PointClass::kInfrastructure, 1)->label({5, 0, 0}), Label::kFree);
-  // Obstacles are never pinned (trees, vehicles, people may move).
+  // Obstacles follow their own setting: off, they free; at 2, they stay.
   const auto obstacle = run(2, PointClass::kObstacle, 3);
   EXPECT_EQ(obstacle->label({5, 0, 0}), Label::kFree);
   EXPECT_EQ(obstacle->counters().pinned_voxels, 0u);
+  const auto pinned_obstacle = run(0, PointClass::kObstacle, 2, 2);
+  EXPECT_EQ(pinned_obstacle->label({5, 0, 0}), Label::kObstacle);
+  EXPECT_EQ(pinned_obstacle->counters().pinned_voxels, 2u);  // and the far obstacle the later scans hit
+  EXPECT_EQ(run(0, PointClass::kInfrastructure, 2, 2)->label({5, 0, 0}), Label::kFree);  // infrastructure: its own setting
   // Out of range: reported and off.
   MapConfig bad = config(1.0);
   bad.pin_infrastructure_hits = -1;
+  bad.pin_obstacle_hits = 101;
   SemanticMap m(bad);
   EXPECT_NE(m.configProblems().find("pin_infrastructure_hits"), std::string::npos);
+  EXPECT_NE(m.configProblems().find("pin_obstacle_hits"), std::string::npos);
   EXPECT_EQ(m.config().pin_infrastructure_hits, 0);
+  EXPECT_EQ(m.config().pin_obstacle_hits, 0);
 }
 
 // ---------------------------------------------------------------------------------------------
