@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "tools/sitl/world/mesh_io.hpp"
@@ -94,6 +95,46 @@ TEST(World, BvhMatchesBruteForceOnAScene) {
     }
   }
   EXPECT_GT(hits, 100);
+}
+
+// Distance to a triangle another way: the face when the projection falls inside, else the
+// nearest of the three edges.
+double referenceDistance(const Vec3& p, const Triangle& t) {
+  const Vec3 a = t.a_enu_m, b = t.b_enu_m, c = t.c_enu_m;
+  const auto segment = [&](const Vec3& u, const Vec3& v) {
+    const Vec3 e = v - u;
+    const double s = std::clamp((p - u).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    return (p - (u + s * e)).norm();
+  };
+  double best = std::min({segment(a, b), segment(b, c), segment(c, a)});
+  const Vec3 n = (b - a).cross(c - a).normalized();
+  const Vec3 q = p - n * n.dot(p - a);
+  const bool inside = (b - a).cross(q - a).dot(n) >= 0 && (c - b).cross(q - b).dot(n) >= 0 && (a - c).cross(q - c).dot(n) >= 0;
+  if (inside) best = std::min(best, std::abs(n.dot(p - a)));
+  return best;
+}
+
+TEST(World, DistanceToSurfaceOnBoxesAndAgainstBruteForce) {
+  const World w = unitBoxWorld();
+  SurfaceTag tag = SurfaceTag::kNone;
+  EXPECT_NEAR(w.distanceToSurface({8, 0, 0}, 10, &tag), 2.0, 1e-12);
+  EXPECT_EQ(tag, SurfaceTag::kInfrastructure);
+  EXPECT_NEAR(w.distanceToSurface({7, 0, 2}, 10), std::sqrt(2.0), 1e-12);  // the box's edge
+  EXPECT_NEAR(w.distanceToSurface({0, 8, 0}, 10, &tag), 2.0, 1e-12);
+  EXPECT_EQ(tag, SurfaceTag::kObstacle);
+  EXPECT_NEAR(w.distanceToSurface({5, 0, 0}, 10), 1.0, 1e-12);  // inside: to the nearest wall
+  EXPECT_EQ(w.distanceToSurface({50, 50, 50}, 3, &tag), 3.0);  // nothing within reach
+  EXPECT_EQ(tag, SurfaceTag::kNone);
+
+  Result<Scene> s = buildScene("truss_bridge");
+  ASSERT_TRUE(s) << s.error();
+  SplitMix64 rng(11);
+  for (int n = 0; n < 200; ++n) {
+    const Vec3 p(rng.uniform(-30, 30), rng.uniform(-15, 15), rng.uniform(0.5, 15));
+    double best = 6.0;
+    for (const Triangle& t : s->world.triangles()) best = std::min(best, referenceDistance(p, t));
+    EXPECT_NEAR(s->world.distanceToSurface(p, 6.0), best, 1e-9) << "point " << n;
+  }
 }
 
 TEST(World, InfrastructureStlRoundTrips) {

@@ -487,7 +487,8 @@ int main(int argc, char** argv) {
   // --- run folder tables ---
   std::ofstream path_csv(dir + "path.csv"), coverage_csv(dir + "coverage.csv"), captures_csv(dir + "captures.csv");
   double min_clearance_m = 4.0, min_clearance_t_s = -1.0, closer_than_radius_s = 0.0;
-  // Take-off and landing sit on the ground voxels; clearance counts from one voxel above them.
+  // Take-off and landing are near the ground; clearance counts from the lowest height paths keep
+  // (one ground voxel plus the clearance).
   const double ground_clear_z_m = scene->ground_z_m + grid->resolution_m() + params.vehicle.radius_m + params.vehicle.safety_margin_m;
   path_csv << "t_s,x_m,y_m,z_m\n";
   coverage_csv << "t_s,distance_m,inspected,inspectable\n";
@@ -577,11 +578,11 @@ int main(int argc, char** argv) {
     }
     last_pos = pos;
     if (t % 100'000 == 0) {
-      // Closest approach of the flown path to the true structure and obstacles (armed, above the
-      // ground plane's own layer): the clearance the vehicle really kept, against the
+      // Closest approach of the flown path to the world's true surfaces, structure, obstacles and
+      // ground (armed, above take-off height): the clearance the vehicle really kept, against the
       // vehicle.radius_m + safety_margin_m it plans with.
       if (ap.armed() && pos.z() >= ground_clear_z_m) {
-        const double d = grid->distanceToOccupied(pos, 4.0);
+        const double d = scene->world.distanceToSurface(pos, 4.0);
         if (d < min_clearance_m) min_clearance_m = d, min_clearance_t_s = t * 1e-6;
         if (d < params.vehicle.radius_m) closer_than_radius_s += 0.1;
       }
@@ -717,6 +718,7 @@ int main(int argc, char** argv) {
       << ", \"other_vanished\": " << pl->counters().missed_vanished << ", \"other_face_covered\": " << pl->counters().missed_covered << "}"
       << ", \"escapes\": " << pl->counters().escapes << ", \"retreats\": " << pl->counters().retreats
       << ", \"blocked_retreats\": " << pl->counters().blocked_retreats
+
       << ", \"observe_legs\": " << pl->counters().observe_legs
       << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"voxels_given_up\": " << pl->counters().voxels_given_up << ", \"skipped\": " << pl->counters().viewpoints_skipped
       << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure))

@@ -228,22 +228,6 @@ bool VoxelGrid::positionFree(const Vec3& p, double clearance_m) const {
   return true;
 }
 
-double VoxelGrid::distanceToOccupied(const Vec3& p, double max_m) const {
-  if (occupied(keyOf(p))) return 0.0;
-  const VoxelKey lo = keyOf(p - Vec3::Constant(max_m));
-  const VoxelKey hi = keyOf(p + Vec3::Constant(max_m));
-  double best2 = max_m * max_m;
-  for (std::int32_t k = lo.k; k <= hi.k; ++k)
-    for (std::int32_t j = lo.j; j <= hi.j; ++j)
-      for (std::int32_t i = lo.i; i <= hi.i; ++i) {
-        if (!occupied(VoxelKey{i, j, k})) continue;
-        const Vec3 bmin(i * r_, j * r_, k * r_);
-        const Vec3 q = p.cwiseMax(bmin).cwiseMin(bmin + Vec3::Constant(r_));
-        best2 = std::min(best2, (q - p).squaredNorm());
-      }
-  return std::sqrt(best2);
-}
-
 static_assert(static_cast<int>(FaceDir::kNegZ) == static_cast<int>(map::Face::kNegZ) &&
               static_cast<int>(FaceDir::kPosY) == static_cast<int>(map::Face::kPosY));
 

@@ -90,9 +90,7 @@ class VoxelGrid {
   bool walkSegment(const Vec3& a_enu_m, const Vec3& b_enu_m, Stop&& stop) const;
   // True when no occupied voxel comes within clearance_m of p (and p's own voxel is free).
   bool positionFree(const Vec3& p_enu_m, double clearance_m) const;
-  // Distance from p to the nearest occupied voxel's box (0 inside one), or max_m when none is
-  // closer: a lower bound on the distance to the true surface, which lies inside the boxes.
-  double distanceToOccupied(const Vec3& p_enu_m, double max_m) const;
+
 
  private:
   std::size_t index(const VoxelKey& v) const {

@@ -372,6 +372,72 @@ bool World::traverse(const Vec3& o, const Vec3& d, double t_min, double& t_best,
   return found;
 }
 
+namespace {
+// Squared distance from p to the triangle (a, a + e1, a + e2): the closest point by the Voronoi
+// regions of its vertices, edges and face (Ericson, Real-Time Collision Detection, 5.1.5).
+double pointTriangleDistance2(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return ap.squaredNorm();
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return bp.squaredNorm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (ap - ab * (d1 / (d1 - d3))).squaredNorm();
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return cp.squaredNorm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (ap - ac * (d2 / (d2 - d6))).squaredNorm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (bp - (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))).squaredNorm();
+  const double denom = 1.0 / (va + vb + vc);
+  return (ap - ab * (vb * denom) - ac * (vc * denom)).squaredNorm();
+}
+}  // namespace
+
+double World::distanceToSurface(const Vec3& p, double max_m, SurfaceTag* tag) const {
+  double best2 = max_m * max_m;
+  std::uint32_t best_slot = 0;
+  bool found = false;
+  const auto test = [&](std::uint32_t s) {
+    const Prepared& q = prepared_[s];
+    const Vec3 a(q.v0[0], q.v0[1], q.v0[2]);
+    const double d2 = pointTriangleDistance2(p, a, a + Vec3(q.e1[0], q.e1[1], q.e1[2]), a + Vec3(q.e2[0], q.e2[1], q.e2[2]));
+    if (d2 < best2) best2 = d2, best_slot = s, found = true;
+  };
+  const auto box2 = [&](const Node& n) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double lo = n.lo[a], hi = n.hi[a];
+      const double g = p[a] < lo ? lo - p[a] : (p[a] > hi ? p[a] - hi : 0.0);
+      d2 += g * g;
+    }
+    return d2;
+  };
+  for (auto s = static_cast<std::uint32_t>(bvh_count_); s < prepared_.size(); ++s) test(s);
+  if (bvh_count_ > 0 && box2(nodes_[0]) < best2) {
+    std::uint32_t stack[2 * kStackDepth];  // depth-first, both children pushed: depth + 1 at most
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+      const Node& n = nodes_[stack[--sp]];
+      if (box2(n) >= best2) continue;
+      if (n.count > 0) {
+        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) test(s);
+        continue;
+      }
+      const std::uint32_t index = static_cast<std::uint32_t>(&n - nodes_.data());
+      if (sp + 2 <= 2 * kStackDepth) {
+        stack[sp++] = n.first;
+        stack[sp++] = index + 1;
+      }
+    }
+  }
+  if (tag != nullptr) *tag = found ? triangles_[prepared_index_[best_slot]].tag : SurfaceTag::kNone;
+  return std::sqrt(best2);
+}
+
 RayHit World::raycast(const Vec3& origin_enu_m, const Vec3& dir_unit, double max_m, double min_m) const {
   RayHit hit;
   double t = max_m;

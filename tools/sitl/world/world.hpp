@@ -77,6 +77,9 @@ class World {
   // True when any triangle meets the open segment from a to b.
   bool segmentBlocked(const Vec3& a_enu_m, const Vec3& b_enu_m) const;
 
+  // Distance from p to the nearest triangle (any tag, the ground plane included), or max_m when
+  // none is closer; the tag of that triangle in *tag (kNone when none).
+  double distanceToSurface(const Vec3& p_enu_m, double max_m, SurfaceTag* tag = nullptr) const;
   std::span<const Triangle> triangles() const { return triangles_; }
   const Aabb& aabb() const { return aabb_; }
   const Aabb& infrastructureAabb() const { return infra_aabb_; }
