@@ -378,15 +378,15 @@ void InspectionPlanner::stepBuild() {
   if (!iterations_.empty()) iterations_.back().frontier = true;
 }
 
-bool InspectionPlanner::prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds) {
+bool InspectionPlanner::prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds, bool around_tour) {
   Eigen::Vector3d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
   if (whole_bounds) {
     lo = bounds_min_enu_m_;
     hi = bounds_max_enu_m_;
   } else {
-    for (const TourStop& s : tour_) {
-      lo = lo.cwiseMin(s.position_enu_m);
-      hi = hi.cwiseMax(s.position_enu_m);
+    for (std::size_t i = 0; around_tour && i < tour_.size(); ++i) {
+      lo = lo.cwiseMin(tour_[i].position_enu_m);
+      hi = hi.cwiseMax(tour_[i].position_enu_m);
     }
     lo -= Eigen::Vector3d::Constant(settings_.snapshot_margin_m);
     hi += Eigen::Vector3d::Constant(settings_.snapshot_margin_m);
@@ -500,7 +500,10 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool inside = checker_.prepared() && checker_.bounds().contains(toMotion(start)) && checker_.bounds().contains(toMotion(goal));
     if (attempt == 1 || !inside) {
-      if (!prepareSnapshot(start, goal, false)) return false;
+      // Around this leg only: the iteration's snapshot (round the whole tour) did not hold it, and
+      // re-making that one per leg, on a large scene shrunk again each time, cost most of an
+      // iteration (inspection_world: 0.87 s of legs in one).
+      if (!prepareSnapshot(start, goal, false, false)) return false;
     }
     const std::optional<motion::Vec3> from = escapePoint(checker_, toMotion(start));
     if (!from) continue;  // boxed in by the snapshot: a fresh one may see more

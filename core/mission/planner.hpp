@@ -224,7 +224,9 @@ class InspectionPlanner final : public LegSource {
   void stepFrontier(exec::Budget& budget);
   void stepHome(exec::Budget& budget);
   void processCaptures(exec::Budget& budget);
-  bool prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds);
+  // Collision snapshot of the box round a and b (and the tour's stops when around_tour), grown by
+  // snapshot_margin_m; whole_bounds: the planning bounds.
+  bool prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds, bool around_tour = true);
   // Plans vehicle -> goal into pending_leg_ (true on success).
   bool planLegTo(const Eigen::Vector3d& goal, exec::Budget& budget);
   bool stopStillUseful(const TourStop& s) const;
