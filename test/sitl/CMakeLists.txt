@@ -7,3 +7,8 @@ foreach(case lap inspect oracle determinism refused)
                    ${CMAKE_CURRENT_BINARY_DIR}/work_${case})
   set_tests_properties(sitl_runner_${case} PROPERTIES PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 120)
 endforeach()
+# The paper's equal-time / equal-distance comparison of two run folders (tools/sitl/compare_runs.py).
+add_test(NAME sitl_compare_runs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare_runs_test.sh ${PROJECT_SOURCE_DIR}/tools/sitl/compare_runs.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/work_compare)
+set_tests_properties(sitl_compare_runs PROPERTIES PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 60)

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# tools/sitl/compare_runs.py on two hand-made run folders: the equal-time and equal-distance
+# figures it must find, and the refusals (missing folder, malformed row, different scenes).
+set -u
+script=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work/a" "$work/b" "$work/c" "$work/bad"
+fail() { echo "FAIL: $*"; exit 1; }
+# a: slow and thorough, flies 100 m in 100 s. b: fast, 300 m in 60 s, then done.
+printf 't_s,distance_m,inspected,inspectable\n0,0,0,50\n30,30,10,50\n60,60,20,50\n100,100,40,50\n' > "$work/a/coverage.csv"
+printf 't_s,distance_m,inspected,inspectable\n0,0,0,50\n30,150,15,50\n60,300,25,50\n' > "$work/b/coverage.csv"
+echo '{"planner": "gatsbi", "scene": "block"}' > "$work/a/result.json"
+echo '{"planner": "sip", "scene": "block"}' > "$work/b/result.json"
+out=$(python3 "$script" "$work/a" "$work/b" --json) || fail "exit $?"
+python3 - "$out" <<'PY' || exit 1
+import json, sys
+r = json.loads(sys.argv[1])
+def check(cond, what):
+    if not cond:
+        print("FAIL:", what, r); sys.exit(1)
+check(r["equal_time_s"] == 60 and r["equal_distance_m"] == 100, "equal time 60 s, equal distance 100 m")
+a, b = r["runs"]
+check(a["planner"] == "gatsbi" and b["planner"] == "sip", "names from result.json")
+check(a["at_equal_time"]["inspected"] == 20 and b["at_equal_time"]["inspected"] == 25, "inspected at 60 s")
+check(a["at_equal_distance"]["inspected"] == 40 and b["at_equal_distance"]["inspected"] == 15, "inspected at 100 m")
+check(b["at_equal_distance"]["t_s"] == 30, "b passed 100 m at its 30 s row")
+PY
+python3 "$script" "$work/a" "$work/b" | grep -q "equal distance, 100 m" || fail "text table"
+# Refusals: exit 2 with a reason.
+python3 "$script" "$work/a" "$work/missing" 2>"$work/err"; [ $? -eq 2 ] && grep -q "coverage.csv" "$work/err" || fail "missing folder"
+printf 't_s,distance_m,inspected,inspectable\n0,0,x,50\n' > "$work/bad/coverage.csv"
+python3 "$script" "$work/a" "$work/bad" 2>"$work/err"; [ $? -eq 2 ] && grep -q "line 2" "$work/err" || fail "malformed row"
+cp "$work/b/coverage.csv" "$work/c/coverage.csv"
+echo '{"planner": "sip", "scene": "silo"}' > "$work/c/result.json"
+python3 "$script" "$work/a" "$work/c" 2>"$work/err"; [ $? -eq 2 ] && grep -q "different scenes" "$work/err" || fail "different scenes"
+echo PASS

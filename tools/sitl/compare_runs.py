@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""The paper's equal-time and equal-distance comparison of two SITL run folders.
+
+    tools/sitl/compare_runs.py RUN_A RUN_B [--json]
+
+Each RUN is a gatsbi-sitl --out folder (coverage.csv: t_s,distance_m,inspected,inspectable, and
+result.json for the planner's name), typically gatsbi and sip on the same scene. Equal time: both
+runs at the time the shorter one ended (sim seconds). Equal distance: both runs when each had
+flown the distance the shorter-flying one flew in all (the first coverage row at or past it).
+Exit 2 with a reason for a missing or malformed folder, or runs of different scenes.
+"""
+import csv
+import json
+import os
+import sys
+
+
+class RunError(Exception):
+    pass
+
+
+def load(folder):
+    path = os.path.join(folder, "coverage.csv")
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        raise RunError(f"{path}: {e.strerror}")
+    out = []
+    for n, r in enumerate(rows, start=2):
+        try:
+            out.append((float(r["t_s"]), float(r["distance_m"]), int(r["inspected"]), int(r["inspectable"])))
+        except (KeyError, TypeError, ValueError):
+            raise RunError(f"{path}: line {n}: expected t_s,distance_m,inspected,inspectable")
+    if not out:
+        raise RunError(f"{path}: no rows")
+    if any(b[0] < a[0] or b[1] < a[1] for a, b in zip(out, out[1:])):
+        raise RunError(f"{path}: time or distance goes backwards")
+    name, scene = os.path.basename(os.path.normpath(folder)), None
+    try:
+        with open(os.path.join(folder, "result.json")) as f:
+            r = json.load(f)
+        name, scene = r.get("planner", name), r.get("scene")
+    except (OSError, ValueError):
+        pass  # coverage alone is enough; the folder's name stands for the planner
+    return {"folder": folder, "planner": name, "scene": scene, "rows": out}
+
+
+def at_time(run, t_s):
+    """Inspected at sim time t_s: the last row not after it."""
+    best = run["rows"][0]
+    for r in run["rows"]:
+        if r[0] > t_s:
+            break
+        best = r
+    return best
+
+
+def at_distance(run, d_m):
+    """Inspected when the run had flown d_m: the first row at or past it (the last row if never)."""
+    for r in run["rows"]:
+        if r[1] >= d_m:
+            return r
+    return run["rows"][-1]
+
+
+def compare(a, b):
+    if a["scene"] and b["scene"] and a["scene"] != b["scene"]:
+        raise RunError(f"different scenes: {a['scene']} and {b['scene']}")
+    t = min(a["rows"][-1][0], b["rows"][-1][0])
+    d = min(a["rows"][-1][1], b["rows"][-1][1])
+    res = {"scene": a["scene"] or b["scene"], "inspectable": a["rows"][-1][3], "equal_time_s": t, "equal_distance_m": d, "runs": []}
+    for run in (a, b):
+        rt, rd = at_time(run, t), at_distance(run, d)
+        res["runs"].append({"planner": run["planner"], "folder": run["folder"],
+                            "at_equal_time": {"inspected": rt[2], "distance_m": rt[1]},
+                            "at_equal_distance": {"inspected": rd[2], "t_s": rd[0]},
+                            "final": {"t_s": run["rows"][-1][0], "distance_m": run["rows"][-1][1], "inspected": run["rows"][-1][2]}})
+    return res
+
+
+def main(argv):
+    args = [x for x in argv if x != "--json"]
+    if len(args) != 2 or any(x.startswith("-") for x in args):
+        print("usage: compare_runs.py RUN_A RUN_B [--json]", file=sys.stderr)
+        return 2
+    try:
+        res = compare(load(args[0]), load(args[1]))
+    except RunError as e:
+        print(f"compare_runs: {e}", file=sys.stderr)
+        return 2
+    if "--json" in argv:
+        print(json.dumps(res))
+        return 0
+    n = res["inspectable"]
+    pct = lambda v: f"{v} ({100.0 * v / n:.1f} %)" if n else str(v)
+    print(f"scene {res['scene']}, {n} inspectable voxels")
+    print(f"equal time, {res['equal_time_s']:.0f} s:")
+    for r in res["runs"]:
+        print(f"  {r['planner']:<10} inspected {pct(r['at_equal_time']['inspected'])}, flown {r['at_equal_time']['distance_m']:.0f} m")
+    print(f"equal distance, {res['equal_distance_m']:.0f} m:")
+    for r in res["runs"]:
+        print(f"  {r['planner']:<10} inspected {pct(r['at_equal_distance']['inspected'])}, at {r['at_equal_distance']['t_s']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
