@@ -587,25 +587,14 @@ void ViewpointGenerator::finishShots() {
 
 void ViewpointGenerator::clearanceState(const Eigen::Vector3d& p, int& occupied, int& unknown) {
   occupied = unknown = 0;
-  const double c = config_.clearance_m;
-  const auto lo = map::indexAt(p - Eigen::Vector3d::Constant(c), res_m_);
-  const auto hi = map::indexAt(p + Eigen::Vector3d::Constant(c), res_m_);
-  if (!lo || !hi) {
-    ++unknown;
-    return;
-  }
-  for (std::int32_t k = lo->k; k <= hi->k; ++k)
-    for (std::int32_t j = lo->j; j <= hi->j; ++j)
-      for (std::int32_t i = lo->i; i <= hi->i; ++i) {
-        const map::VoxelIndex v{i, j, k};
-        const Eigen::Vector3d mn = map::minCornerOf(v, res_m_);
-        const Eigen::Vector3d q = p.cwiseMax(mn).cwiseMin(mn + Eigen::Vector3d::Constant(res_m_));
-        if ((q - p).squaredNorm() > c * c) continue;
-        charge(1);
-        const map::Label l = map_->label(v);
-        if (l == map::Label::kUnknown) ++unknown;
-        else if (l != map::Label::kFree) ++occupied;
-      }
+  const bool inside = map::forEachVoxelInBall(p, config_.clearance_m, res_m_, [&](map::VoxelIndex v) {
+    charge(1);
+    const map::Label l = map_->label(v);
+    if (l == map::Label::kUnknown) ++unknown;
+    else if (l != map::Label::kFree) ++occupied;
+    return true;
+  });
+  if (!inside) ++unknown;  // the ball leaves the map
 }
 
 bool ViewpointGenerator::rayOpen(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {

@@ -69,24 +69,7 @@ bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m) cons
   if (!lo || !hi) return false;
   const std::int64_t n = static_cast<std::int64_t>(hi->i - lo->i + 1) * (hi->j - lo->j + 1) * (hi->k - lo->k + 1);
   if (n > static_cast<std::int64_t>(kMaxQueryVoxels)) return false;
-  const double c2 = c * c;
-  for (std::int32_t k = lo->k; k <= hi->k; ++k) {
-    for (std::int32_t j = lo->j; j <= hi->j; ++j) {
-      for (std::int32_t i = lo->i; i <= hi->i; ++i) {
-        // Distance from p to the voxel's box.
-        double d2 = 0;
-        const std::int32_t idx[3] = {i, j, k};
-        for (int a = 0; a < 3; ++a) {
-          const double l = idx[a] * res_m_, h = (idx[a] + 1) * res_m_;
-          const double d = p[a] < l ? l - p[a] : (p[a] > h ? p[a] - h : 0.0);
-          d2 += d * d;
-        }
-        if (d2 > c2) continue;
-        if (classify(findLeaf(keyOf({i, j, k}), nullptr)) != Label::kFree) return false;
-      }
-    }
-  }
-  return true;
+  return forEachVoxelInBall(p, c, res_m_, [&](VoxelIndex v) { return classify(findLeaf(keyOf(v), nullptr)) == Label::kFree; });
 }
 
 bool SemanticMap::lineOfSight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, std::optional<VoxelIndex> ignore) const {

@@ -94,18 +94,10 @@ void FlownSpace::add(const Eigen::Vector3d& p) {
   if (last_valid_ && (p - last_).squaredNorm() < 0.04) return;  // moved < 0.2 m: nothing new
   last_ = p;
   last_valid_ = true;
-  const double r = radius_m_;
-  const auto lo = map::indexAt(p - Eigen::Vector3d::Constant(r), res_m_);
-  const auto hi = map::indexAt(p + Eigen::Vector3d::Constant(r), res_m_);
-  if (!lo || !hi) return;
-  for (std::int32_t i = lo->i; i <= hi->i; ++i)
-    for (std::int32_t j = lo->j; j <= hi->j; ++j)
-      for (std::int32_t k = lo->k; k <= hi->k; ++k) {
-        const map::VoxelIndex v{i, j, k};
-        const Eigen::Vector3d mn = map::minCornerOf(v, res_m_);
-        const Eigen::Vector3d q = p.cwiseMax(mn).cwiseMin(mn + Eigen::Vector3d::Constant(res_m_));
-        if ((q - p).squaredNorm() <= r * r) keys_.insert(inspect::positionKey(v));
-      }
+  map::forEachVoxelInBall(p, radius_m_, res_m_, [&](map::VoxelIndex v) {
+    keys_.insert(inspect::positionKey(v));
+    return true;
+  });
 }
 
 InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::SemanticMap& map, const exec::Clock* wall_clock)
