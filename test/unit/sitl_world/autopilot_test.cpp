@@ -189,7 +189,7 @@ TEST(Autopilot, ArmTakeoffOffboardFlyLand) {
   EXPECT_LT((rig.ap->positionEnu() - rig.target).norm(), 0.1);
   EXPECT_NEAR(rig.ap->yawEnu(), 1.0, 0.02);
   EXPECT_EQ(rig.mainMode(), 6);  // heartbeat: OFFBOARD
-  EXPECT_LE(max_speed, 5.0 + 1e-6);
+  EXPECT_LE(max_speed, 5.0 * 1.01);  // the limit is on the command; the attitude lag overshoots it a little
   EXPECT_GT(max_speed, 4.0);
   // LOCAL_POSITION_NED reports the truth in NED.
   EXPECT_NEAR(rig.client.local.x_m, rig.ap->positionEnu().y(), 0.05);
@@ -389,6 +389,43 @@ TEST(Autopilot, AttitudeAndOdometryCarryTheTrueTilt) {
     if (tilt > 0.1) saw_tilt = true;
   }
   EXPECT_TRUE(saw_tilt);
+}
+
+// The attitude follows its command with the airframe's lag: a setpoint that jumps 10 m (full
+// acceleration at once) or a 90 degree yaw turns the vehicle smoothly, never by more than the lag
+// allows in one 10 ms step; without the lag the tilt stepped by the whole 22 degrees at once.
+TEST(Autopilot, AttitudeRespondsWithTheAirframeLag) {
+  Rig rig;
+  rig.client.command(kArm, {1, 0, 0, 0, 0, 0, 0});
+  rig.target = Vec3(3, -4, 6);
+  rig.streaming = true;
+  rig.run(1.2);
+  rig.client.command(kSetMode, {1, 6, 0, 0, 0, 0, 0});
+  rig.run(6.0);  // settled at the target
+  const MultirotorLimits limits;
+  ASSERT_GT(limits.tilt_time_constant_s, 0.0);
+  // Tilt change in 10 ms, about: the full tilt (atan(max accel / g)) times 1 - exp(-dt / tau);
+  // twice that bounds it (the vertical acceleration changes the tilt too).
+  const double full_tilt = std::atan(limits.max_accel_m_s2 / 9.80665);
+  const double max_step = 2.0 * full_tilt * (1.0 - std::exp(-0.01 / limits.tilt_time_constant_s));
+  rig.target = Vec3(13, -4, 6);
+  rig.target_yaw = std::numbers::pi / 2;
+  Eigen::Quaterniond prev = rig.ap->enuFromBody();
+  double largest_step = 0, largest_tilt = 0;
+  for (int i = 0; i < 300; ++i) {
+    rig.run(0.01);
+    const Eigen::Quaterniond now = rig.ap->enuFromBody();
+    // Tilt only: remove the yaw, which turns at up to max_yaw_rate_rad_s.
+    const double tilt_now = std::acos(std::clamp((now * Vec3::UnitZ()).z(), -1.0, 1.0));
+    const double tilt_prev = std::acos(std::clamp((prev * Vec3::UnitZ()).z(), -1.0, 1.0));
+    largest_step = std::max(largest_step, std::abs(tilt_now - tilt_prev));
+    largest_tilt = std::max(largest_tilt, tilt_now);
+    EXPECT_LE(now.angularDistance(prev), max_step + limits.max_yaw_rate_rad_s * 0.01 + 1e-9) << i;
+    prev = now;
+  }
+  EXPECT_LE(largest_step, max_step + 1e-9);
+  EXPECT_GT(largest_tilt, 0.5 * full_tilt);  // it did tilt hard
+  EXPECT_LT(largest_step, 0.2 * full_tilt);  // but not at once
 }
 
 TEST(Autopilot, Deterministic) {

@@ -52,6 +52,10 @@ double wrapPi(double a) {
   if (a < 0) a += 2 * kPi;
   return a - kPi;
 }
+
+// The share of the way a first-order lag of time constant tau moves toward its command in dt.
+double lagFactor(double dt, double tau) { return tau > 0 ? 1.0 - std::exp(-dt / tau) : 1.0; }
+
 }  // namespace
 
 const char* toString(Px4Mode m) {
@@ -502,8 +506,8 @@ void AutopilotEmulator::integrate(double dt) {
   Vec3 a = L.velocity_gain_1_s * (v_cmd - vel_);
   const double an = a.norm();
   if (an > L.max_accel_m_s2) a *= L.max_accel_m_s2 / an;
-  accel_ = a;
-  vel_ += a * dt;
+  accel_ += (a - accel_) * lagFactor(dt, L.tilt_time_constant_s);
+  vel_ += accel_ * dt;
   pos_ += vel_ * dt;
   if (pos_.z() < groundZ()) {
     pos_.z() = groundZ();
@@ -513,8 +517,8 @@ void AutopilotEmulator::integrate(double dt) {
   // Yaw.
   double rate = yaw_rate_mode ? yaw_rate_cmd : L.yaw_gain_1_s * wrapPi(yaw_target - yaw_);
   rate = std::clamp(rate, -L.max_yaw_rate_rad_s, L.max_yaw_rate_rad_s);
-  yaw_rate_ = rate;
-  yaw_ = wrapPi(yaw_ + rate * dt);
+  yaw_rate_ += (rate - yaw_rate_) * lagFactor(dt, L.yaw_rate_time_constant_s);
+  yaw_ = wrapPi(yaw_ + yaw_rate_ * dt);
   // Battery: hover current while armed, more when climbing fast.
   consumed_mah_ += config_.hover_current_a * (1.0 + 0.2 * std::abs(vel_.z())) * dt * 1000.0 / 3600.0;
   // Landing completes: on the ground in a landing mode, then disarm after a while.

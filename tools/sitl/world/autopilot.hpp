@@ -34,6 +34,13 @@ struct MultirotorLimits {
   double position_gain_1_s = 1.2;  // velocity command per metre of error
   double velocity_gain_1_s = 4.0;  // acceleration per m/s of error
   double yaw_gain_1_s = 2.5;
+  // Attitude response: the acceleration (the thrust's tilt) and the yaw rate follow their commands
+  // with a first-order lag of these time constants, as a real airframe's attitude loop does (0:
+  // at once). Without it the tilt stepped by up to 3 degrees at every 20 Hz setpoint, faster than
+  // any attitude stream can tell, and the LiDAR scans placed with the streamed attitude smeared
+  // surfaces by 0.1-0.5 m at range.
+  double tilt_time_constant_s = 0.1;
+  double yaw_rate_time_constant_s = 0.1;
 };
 
 // Stream rates in Hz (0: off); SET_MESSAGE_INTERVAL changes them at run time.
