@@ -49,8 +49,8 @@ void PoseHistory::sample(const mavlink::VehicleState& v) {
   }
 }
 
-void PoseHistory::observeScanEnd(double sensor_end_us, exec::TimeUs now_us) {
-  const double estimate = static_cast<double>(now_us) - sensor_end_us;
+void PoseHistory::observeSensorTime(double sensor_time_us, exec::TimeUs now_us) {
+  const double estimate = static_cast<double>(now_us) - sensor_time_us;
   if (!have_offset_ || std::fabs(estimate - offset_us_) > 1e6) {
     offset_us_ = estimate;
     have_offset_ = true;
@@ -149,7 +149,7 @@ MapScanSink::MapScanSink(const exec::Clock& clock, ScanCounterSink& counter, Pos
 void MapScanSink::onScan(const vlp16::Scan& scan) {
   counter_.onScan(scan);
   ++counters_.scans;
-  poses_.observeScanEnd(scan.end_time_us, clock_.nowUs());
+  poses_.observeSensorTime(scan.end_time_us, clock_.nowUs());
   if (!scan.complete) {
     ++counters_.incomplete;
     return;

@@ -24,8 +24,11 @@
 // position's time instead.
 //
 // Sensor time vs our clock: the VLP-16 stamps µs past the hour (its own clock, PPS-synchronised in
-// flight). The offset to our clock is estimated as the smallest (clock at receipt − scan end time)
-// seen, reset when it jumps by more than a second (sensor restart, clock step).
+// flight). The offset to our clock is estimated as the smallest (clock after a poll − last firing
+// of the newest packet it read) seen, reset when it jumps by more than a second (sensor restart,
+// clock step). Packets come every 1.33 ms, so the bound is tight; a revolution's end, read by a
+// 100 Hz task, can be up to 10 ms old at the same phase every revolution (600 rpm), and that lag
+// put the whole scan 10 ms late: 1 degree of yaw at the 92 degree/s turn rate, 0.3 m at 20 m.
 //
 // Memory: every buffer is sized at construction (scan capacity of the receiver); no allocation per
 // scan except inside SemanticMap's tree (bounded by its share).
@@ -69,14 +72,15 @@ class PointLabels {
 // Recent vehicle poses (our clock) → sensor poses in the world frame at sensor times.
 class PoseHistory final : public vlp16::PoseSource {
  public:
-  static constexpr std::size_t kCapacity = 256;      // per timeline: ≥ 5 s of 30 Hz ODOMETRY + 20 Hz ATTITUDE
+  static constexpr std::size_t kCapacity = 256;      // per timeline: ≥ 1.9 s of 30 Hz ODOMETRY + 100 Hz ATTITUDE
   static constexpr double kMaxExtrapolationUs = 150'000;
 
   explicit PoseHistory(const vlp16::RigidTransform& mount) : mount_(mount) {}
   // Records the link's latest pose when it is new.
   void sample(const mavlink::VehicleState& v);
-  // A scan ending at sensor time end_us was received at our clock now_us.
-  void observeScanEnd(double sensor_end_us, exec::TimeUs now_us);
+  // Something stamped sensor_time_us (a scan's end, a packet's last firing) had arrived by our
+  // clock now_us: now_us - sensor_time_us bounds the offset from above; the smallest bound is kept.
+  void observeSensorTime(double sensor_time_us, exec::TimeUs now_us);
   bool sensorPoseAt(double sensor_time_us, vlp16::RigidTransform& sensor_to_world) const override;
   bool haveOffset() const { return have_offset_; }
   double offsetUs() const { return offset_us_; }
@@ -149,17 +153,20 @@ class MapScanSink final : public vlp16::ScanSink {
   MapSinkCounters counters_{};
 };
 
-// lidar_rx: pose sample, then one receiver poll.
+// lidar_rx: pose sample, then one receiver poll; the newest packet it read bounds the sensor's
+// clock offset (PoseHistory::observeSensorTime).
 class LidarRxShell final : public exec::Task {
  public:
-  LidarRxShell(vlp16::Vlp16Receiver& receiver, PoseHistory& poses, const mavlink::AutopilotLink& link)
-      : receiver_(receiver), poses_(poses), link_(link) {}
+  LidarRxShell(const exec::Clock& clock, vlp16::Vlp16Receiver& receiver, PoseHistory& poses, const mavlink::AutopilotLink& link)
+      : clock_(clock), receiver_(receiver), poses_(poses), link_(link) {}
   void run(exec::Budget& budget) override {
     poses_.sample(link_.vehicle());
-    receiver_.poll(&budget);
+    const vlp16::PollResult r = receiver_.poll(&budget);
+    if (r.newest_valid) poses_.observeSensorTime(r.newest_end_us, clock_.nowUs());
   }
 
  private:
+  const exec::Clock& clock_;
   vlp16::Vlp16Receiver& receiver_;
   PoseHistory& poses_;
   const mavlink::AutopilotLink& link_;

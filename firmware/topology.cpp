@@ -150,7 +150,7 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
       map_sink_(io.clock, scan_sink_, poses_, io.point_labels, vlp16::ReceiverConfig{}.scan.capacity_points, params.lidar.no_return_free_m),
       lidar_(receiverConfigFrom(params), io.lidar_data != nullptr ? *io.lidar_data : null_datagram_, io.lidar_position,
              map_sink_, &poses_),
-      lidar_task_(lidar_, poses_, link_),
+      lidar_task_(io.clock, lidar_, poses_, link_),
       lidar_telemetry_(lidar_, scan_sink_),
       map_(mapConfigFrom(params)),
       map_task_(map_sink_, map_),

@@ -142,7 +142,7 @@ struct LinkConfig {
   CameraTriggerCommand camera_trigger = CameraTriggerCommand::kImageStartCapture;
   std::array<MessageRate, kMaxMessageRates> message_rates{{{32, 30},    // LOCAL_POSITION_NED
                                                             {331, 30},   // ODOMETRY
-                                                            {30, 20},    // ATTITUDE
+                                                            {30, 100},   // ATTITUDE (PX4's onboard-mode rate: places the LiDAR scans)
                                                             {245, 2},    // EXTENDED_SYS_STATE
                                                             {1, 2},      // SYS_STATUS
                                                             {242, 1}}};  // HOME_POSITION

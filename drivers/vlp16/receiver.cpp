@@ -33,6 +33,7 @@ Vlp16Receiver::Vlp16Receiver(const ReceiverConfig& config, exec::Datagram& data,
 PollResult Vlp16Receiver::poll(exec::Budget* budget) {
   ++counters_.polls;
   PollResult result;
+  newest_valid_ = false;
   bool early = false;
   if (position_ != nullptr) {
     result.position_datagrams = drain(*position_, config_.max_position_per_poll, budget, early);
@@ -42,6 +43,8 @@ PollResult Vlp16Receiver::poll(exec::Budget* budget) {
     result.data_datagrams = drain(data_, config_.max_data_per_poll, budget, data_early);
   }
   result.more_pending = early || data_early;
+  result.newest_valid = newest_valid_;
+  result.newest_end_us = newest_end_us_;
   return result;
 }
 
@@ -90,6 +93,8 @@ void Vlp16Receiver::handle(std::size_t bytes) {
     }
     ++counters_.data_packets;
     counters_.points += d.point_count;
+    newest_valid_ = true;
+    newest_end_us_ = static_cast<double>(d.timestamp_us) + firingOffset_us(d.return_mode, kBlocksPerPacket - 1, kChannelsPerBlock - 1);
     assembler_.addPoints(std::span<const Point>(points_.data(), d.point_count));
     return;
   }

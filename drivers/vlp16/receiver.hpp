@@ -75,6 +75,13 @@ struct PollResult {
   std::size_t data_datagrams = 0;
   std::size_t position_datagrams = 0;
   bool more_pending = false;  // stopped at a bound or the budget, not because the queue was empty
+  // The last firing time (µs past the hour) of the newest data packet this poll decoded; with the
+  // clock read after the poll it bounds the sensor-to-clock offset from above (firmware's
+  // PoseHistory keeps the smallest such bound). A packet is at most 1.33 ms old when the next one
+  // arrives, so this bound is tighter than a revolution's end, which a 100 Hz task reads up to a
+  // whole period late, and at the same phase every revolution when the rates divide.
+  bool newest_valid = false;
+  double newest_end_us = 0;
 };
 
 class Vlp16Receiver {
@@ -124,6 +131,8 @@ class Vlp16Receiver {
   exec::Datagram* position_;
   PositionSink* position_sink_;
   ReceiverCounters counters_{};
+  bool newest_valid_ = false;  // this poll's newest data packet (PollResult::newest_*)
+  double newest_end_us_ = 0;
   CountingSink counting_sink_;
   PacketDecoder decoder_;
   PositionDecoder position_decoder_;

@@ -109,5 +109,22 @@ TEST(MapScanSink, PlacesBeamsWithNoReturnAlongTheirLaserAsFreeOnlyPoints) {
   }
 }
 
+// The sensor-to-clock offset is the smallest bound seen (clock at arrival - sensor time), so a
+// late read (a revolution's end, read by a 100 Hz task) does not shift every scan; a jump of
+// more than a second (sensor restart, the hour wrapping) starts again.
+TEST(PoseHistory, SensorClockOffsetKeepsTheTightestBoundAndRestartsOnAJump) {
+  PoseHistory poses(lidarMountInBody(config::Params::Lidar{}));
+  EXPECT_FALSE(poses.haveOffset());
+  poses.observeSensorTime(1'000.0, 11'000);  // read 10 ms late
+  ASSERT_TRUE(poses.haveOffset());
+  EXPECT_DOUBLE_EQ(poses.offsetUs(), 10'000.0);
+  poses.observeSensorTime(2'000.0, 2'500);  // a packet read 0.5 ms after its last firing
+  EXPECT_DOUBLE_EQ(poses.offsetUs(), 500.0);
+  poses.observeSensorTime(3'000.0, 20'000);  // a looser bound changes nothing
+  EXPECT_DOUBLE_EQ(poses.offsetUs(), 500.0);
+  poses.observeSensorTime(3'599'999'000.0, 3'000'000);  // the sensor's hour wrapped: a new offset
+  EXPECT_DOUBLE_EQ(poses.offsetUs(), 3'000'000.0 - 3'599'999'000.0);
+}
+
 }  // namespace
 }  // namespace gatsbi::firmware

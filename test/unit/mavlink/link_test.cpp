@@ -257,7 +257,7 @@ TEST(Link, RequestsTelemetryRatesWhenTheLinkComesUp) {
   }
   EXPECT_NEAR(interval_us[32], 33333.3f, 1.0f);   // LOCAL_POSITION_NED 30 Hz
   EXPECT_NEAR(interval_us[331], 33333.3f, 1.0f);  // ODOMETRY
-  EXPECT_NEAR(interval_us[30], 50000.0f, 1.0f);   // ATTITUDE
+  EXPECT_NEAR(interval_us[30], 10000.0f, 1.0f);   // ATTITUDE 100 Hz
   EXPECT_NEAR(interval_us[245], 500000.0f, 1.0f); // EXTENDED_SYS_STATE
   EXPECT_EQ(r.link.counters().commands_accepted, 6u);
 }

@@ -128,16 +128,32 @@ TEST(Vlp16Receiver, BoundedWorkPerPoll) {
   Vlp16Receiver receiver(config, link.b(), nullptr, sink);
   for (std::size_t i = 0; i < 150; ++i) link.a().send(rec.payloads[i]);
 
+  // The newest packet a poll read: its last firing (block 11, channel 31) after its timestamp,
+  // never before any point of it.
+  auto last_firing_us = [&](std::size_t i) {
+    PacketDecoder decoder;
+    std::array<Point, kPointsPerPacket> points{};
+    const DecodeResult d = decoder.decode(rec.payloads[i], PacketPoints(points));
+    EXPECT_EQ(d.error, PacketError::kNone);
+    for (std::size_t k = 0; k < d.point_count; ++k)
+      EXPECT_LE(points[k].time_us, d.timestamp_us + firingOffset_us(d.return_mode, kBlocksPerPacket - 1, kChannelsPerBlock - 1));
+    return d.timestamp_us + firingOffset_us(d.return_mode, kBlocksPerPacket - 1, kChannelsPerBlock - 1);
+  };
   PollResult r = receiver.poll();
   EXPECT_EQ(r.data_datagrams, 100u);
   EXPECT_TRUE(r.more_pending);
+  EXPECT_TRUE(r.newest_valid);
+  EXPECT_DOUBLE_EQ(r.newest_end_us, last_firing_us(99));
   EXPECT_EQ(receiver.counters().bound_reached, 1u);
   EXPECT_EQ(link.b().queued(), 50u);
   r = receiver.poll();
   EXPECT_EQ(r.data_datagrams, 50u);
   EXPECT_FALSE(r.more_pending);
+  EXPECT_TRUE(r.newest_valid);
+  EXPECT_DOUBLE_EQ(r.newest_end_us, last_firing_us(149));
   r = receiver.poll();
   EXPECT_EQ(r.data_datagrams, 0u);
+  EXPECT_FALSE(r.newest_valid);
   EXPECT_EQ(receiver.counters().polls, 3u);
   EXPECT_EQ(receiver.counters().bound_reached, 1u);
 }
