@@ -618,25 +618,38 @@ bool InspectionPlanner::blameGoal(inspect::PositionKey key) {
 bool InspectionPlanner::planRetreat() {
   stuck_count_ = 0;
   const Eigen::Vector3d here = vehicle_.position_enu_m;
-  pending_leg_.point_count = 0;
-  pending_leg_.push(here);
   const std::size_t cap = breadcrumbs_.size();
-  Eigen::Vector3d prev = here;
   // A start the snapshot calls blocked (a thin deck or wall, free when the vehicle came, now seen
   // within its clearance) is left the way it was reached, which was just flown: those crumbs are
   // trusted. From a free start each segment must be free (something may have been seen since).
-  const bool trusted = !checker_.pointFree(toMotion(here));
-  if (trusted) ++counters_.blocked_retreats;
-  for (std::size_t n = 1; n <= crumb_count_ && pending_leg_.point_count < kMaxLegPoints; ++n) {
-    const Eigen::Vector3d& c = breadcrumbs_[(crumb_head_ + cap - n) % cap];
-    if ((c - here).squaredNorm() < 1e-12) continue;  // the crumb it stands on
-    if (!checker_.prepared() || !checker_.bounds().contains(toMotion(c)) ||
-        (!trusted && !checker_.segmentFree(toMotion(prev), toMotion(c)))) {
-      break;
+  // The track back from here; `trusted` takes every crumb in reach, else each segment is checked.
+  auto walk = [&](bool trusted) {
+    pending_leg_.point_count = 0;
+    pending_leg_.push(here);
+    Eigen::Vector3d prev = here;
+    for (std::size_t n = 1; n <= crumb_count_ && pending_leg_.point_count < kMaxLegPoints; ++n) {
+      const Eigen::Vector3d& c = breadcrumbs_[(crumb_head_ + cap - n) % cap];
+      if ((c - here).squaredNorm() < 1e-12) continue;  // the crumb it stands on
+      if (!checker_.prepared() || !checker_.bounds().contains(toMotion(c)) ||
+          (!trusted && !checker_.segmentFree(toMotion(prev), toMotion(c)))) {
+        break;
+      }
+      pending_leg_.push(c);
+      prev = c;
+      if ((c - here).norm() >= settings_.retreat_m) break;
     }
-    pending_leg_.push(c);
-    prev = c;
-    if ((c - here).norm() >= settings_.retreat_m) break;
+    return prev;
+  };
+  const bool start_blocked = !checker_.pointFree(toMotion(here));
+  Eigen::Vector3d prev = walk(start_blocked);
+  if (start_blocked) ++counters_.blocked_retreats;
+  if (!start_blocked && (prev - here).norm() < 2.0) {
+    // The checked track ends within 2 m: the way in passed closer to something seen since than the
+    // clearance allows (a spandrel bay entered past a column). It was just flown, so it is taken
+    // as flown; without this the vehicle stayed put and blacklisted every stop (arch_bridge, seed
+    // 1: 2673 stops in 45 s, then the mission ended with 791 of 1386 voxels).
+    prev = walk(true);
+    ++counters_.blocked_retreats;
   }
   if ((prev - here).norm() < 2.0) {
     pending_leg_.point_count = 0;

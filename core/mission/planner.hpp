@@ -146,7 +146,7 @@ struct PlannerCounters {
   std::uint64_t missed_already = 0, missed_vanished = 0, missed_covered = 0;
   std::uint64_t planned_voxels_hit = 0;   // of which inspected by the picture taken there
   std::uint64_t observe_legs = 0;         // legs to observation stops (no picture)
-  std::uint64_t blocked_retreats = 0;     // of which from a start the snapshot calls blocked (track trusted)
+  std::uint64_t blocked_retreats = 0;     // of which along the flown track unchecked: the start is blocked, or the checked track ends within 2 m
   std::uint64_t retreats = 0;             // legs back along the track out of a pocket (stuck_failures)
   std::uint64_t voxels_given_up = 0;      // BN voxels left out after max_voxel_misses missed pictures
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop

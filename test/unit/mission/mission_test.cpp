@@ -152,67 +152,98 @@ TEST(InspectionPlanner, LooksRoundBeforeItGivesUpOnAnUnseenWorld) {
   EXPECT_EQ(p.finishReason(), "no infrastructure found and no frontier left");
 }
 
-TEST(InspectionPlanner, BacksOutAlongItsTrackWhenLegPlansKeepRunningOutOfBudget) {
-  // A mapped room with an infrastructure wall; the vehicle flew in along y = 0, z = 3. Leg plans
-  // get one work unit (and no straight-line shortcut), so leg plans run out of budget (a few
-  // near ones still succeed, and the lazy evaluation plans with its own budget): as if the vehicle
-  // sat in a pocket the sampler cannot leave. After stuck_failures of them it flies back along its own
-  // track, and the stops that failed are struck, not blacklisted.
-  auto m = inspect::test::mapWallScene(1.0);
-  PlannerSettings s;
-  s.candidates.resolution_m = 1.0;
-  s.candidates.camera.mount = inspect::Mount::kGimbal;
-  s.candidates.max_voxels = 1024;
-  s.max_gtsp_vertices = 1000;
-  s.gtsp_work_units = 200'000;
-  s.legs.rrt.try_direct = false;
-  s.leg_work_units = 1;
-  s.stuck_failures = 3;
-  s.retreat_m = 4.0;
-  InspectionPlanner p(s, *m);
-  VehicleView v;
-  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
-  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
-  std::vector<Eigen::Vector3d> flown;
-  auto fly = [&](const Eigen::Vector3d& to) {
+// A mapped room with an infrastructure wall. Leg plans get one work unit (and no straight-line
+// shortcut), so leg plans run out of budget (a few near ones still succeed, and the lazy
+// evaluation plans with its own budget): as if the vehicle sat in a pocket the sampler cannot
+// leave. After stuck_failures of them it flies back along its own track.
+struct RetreatRig {
+  RetreatRig() : m(inspect::test::mapWallScene(1.0)) {
+    s.candidates.resolution_m = 1.0;
+    s.candidates.camera.mount = inspect::Mount::kGimbal;
+    s.candidates.max_voxels = 1024;
+    s.max_gtsp_vertices = 1000;
+    s.gtsp_work_units = 200'000;
+    s.legs.rrt.try_direct = false;
+    s.leg_work_units = 1;
+    s.stuck_failures = 3;
+    s.retreat_m = 4.0;
+    p = std::make_unique<InspectionPlanner>(s, *m);
+    v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
+    v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
+    v.position_enu_m = v.takeoff_enu_m;
+    p->observe(v);
+    flown.push_back(v.position_enu_m);
+  }
+  void fly(const Eigen::Vector3d& to) {
     const Eigen::Vector3d from = v.position_enu_m;
     const int n = std::max(1, static_cast<int>(std::ceil((to - from).norm() / 0.1)));
     for (int i = 1; i <= n; ++i) {
       v.t_s += 0.1;
       v.position_enu_m = from + (to - from) * (static_cast<double>(i) / n);
       flown.push_back(v.position_enu_m);
-      p.observe(v);
+      p->observe(v);
     }
-  };
-  v.position_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
-  p.observe(v);
-  flown.push_back(v.position_enu_m);
-  fly(Eigen::Vector3d(2.0, 0.0, 3.0));
-  Leg leg;
-  for (int frame = 0; frame < 20'000 && p.counters().retreats == 0; ++frame) {
-    v.t_s += 0.01;
-    exec::Budget b = exec::Budget::work(2'000'000);
-    p.step(b);
-    if (p.nextLeg(v, leg) != LegRequest::kLeg || p.counters().retreats > 0) continue;
-    for (std::int32_t i = 1; i < leg.point_count; ++i) fly(leg.points_enu_m[i]);
   }
-  ASSERT_EQ(p.counters().retreats, 1u);
-  EXPECT_GE(p.counters().leg_plan_failures, 3u);
-  EXPECT_GE(p.counters().budget_strikes, 2u) << "a first failure for lack of budget only strikes the stop";
-  EXPECT_LT(p.counters().blacklisted, p.counters().leg_plan_failures);
+  // Steps the planner and flies its legs until it retreats; the retreat leg.
+  Leg untilRetreat() {
+    Leg leg;
+    for (int frame = 0; frame < 20'000 && p->counters().retreats == 0; ++frame) {
+      v.t_s += 0.01;
+      exec::Budget b = exec::Budget::work(2'000'000);
+      p->step(b);
+      if (p->nextLeg(v, leg) != LegRequest::kLeg || p->counters().retreats > 0) continue;
+      for (std::int32_t i = 1; i < leg.point_count; ++i) fly(leg.points_enu_m[i]);
+    }
+    return leg;
+  }
+  // Every point of the leg after its start is a place flown through, in reverse order of flight.
+  void expectOnTrackReversed(const Leg& leg) const {
+    std::size_t at = flown.size();
+    for (std::int32_t i = 1; i < leg.point_count; ++i) {
+      std::size_t k = at;
+      while (k > 0 && (flown[k - 1] - leg.points_enu_m[i]).norm() > 1e-9) --k;
+      ASSERT_GT(k, 0u) << "retreat point " << i << " is not on the track (or not in reverse order)";
+      at = k - 1;
+    }
+  }
+  std::unique_ptr<map::SemanticMap> m;
+  PlannerSettings s;
+  std::unique_ptr<InspectionPlanner> p;
+  VehicleView v;
+  std::vector<Eigen::Vector3d> flown;
+};
+
+TEST(InspectionPlanner, BacksOutAlongItsTrackWhenLegPlansKeepRunningOutOfBudget) {
+  // The vehicle flew in along y = 0, z = 3; the stops that failed are struck, not blacklisted.
+  RetreatRig r;
+  r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
+  const Leg leg = r.untilRetreat();
+  ASSERT_EQ(r.p->counters().retreats, 1u);
+  EXPECT_EQ(r.p->counters().blocked_retreats, 0u) << "the track back is free: checked";
+  EXPECT_GE(r.p->counters().leg_plan_failures, 3u);
+  EXPECT_GE(r.p->counters().budget_strikes, 2u) << "a first failure for lack of budget only strikes the stop";
+  EXPECT_LT(r.p->counters().blacklisted, r.p->counters().leg_plan_failures);
   EXPECT_FALSE(leg.stop.capture);
   ASSERT_GE(leg.point_count, 3);
-  EXPECT_EQ(leg.points_enu_m[0], v.position_enu_m);
-  // Every point is a place flown through, in reverse order of flight.
-  std::size_t at = flown.size();
-  for (std::int32_t i = 1; i < leg.point_count; ++i) {
-    std::size_t k = at;
-    while (k > 0 && (flown[k - 1] - leg.points_enu_m[i]).norm() > 1e-9) --k;
-    ASSERT_GT(k, 0u) << "retreat point " << i << " is not on the track (or not in reverse order)";
-    at = k - 1;
-  }
-  EXPECT_GE((leg.stop.position_enu_m - v.position_enu_m).norm(), s.retreat_m);
+  EXPECT_EQ(leg.points_enu_m[0], r.v.position_enu_m);
+  r.expectOnTrackReversed(leg);
+  EXPECT_GE((leg.stop.position_enu_m - r.v.position_enu_m).norm(), r.s.retreat_m);
   EXPECT_EQ(leg.stop.position_enu_m, leg.points_enu_m[leg.point_count - 1]);
+}
+
+TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClearance) {
+  // The way in passed 0.5 m from the corner of the pillar's voxel (x 5-6, y -3 to -2), inside
+  // the 0.7 m clearance; the vehicle now sits where it is free. The checked track back ends 1 m
+  // from it, so it takes the track as flown (counted in blocked_retreats) instead of staying put.
+  RetreatRig r;
+  r.fly(Eigen::Vector3d(4.7, -1.6, 3.0));
+  r.fly(Eigen::Vector3d(4.5, 0.5, 3.0));
+  const Leg leg = r.untilRetreat();
+  ASSERT_EQ(r.p->counters().retreats, 1u);
+  EXPECT_EQ(r.p->counters().blocked_retreats, 1u);
+  ASSERT_GE(leg.point_count, 3);
+  r.expectOnTrackReversed(leg);
+  EXPECT_GE((leg.stop.position_enu_m - r.v.position_enu_m).norm(), r.s.retreat_m);
 }
 
 }  // namespace
