@@ -116,6 +116,7 @@ class Topology {
   const WaypointMission& mission() const { return mission_; }
   const LidarTelemetry& lidarTelemetry() const { return lidar_telemetry_; }
   const map::SemanticMap& semanticMap() const { return map_; }
+  const PoseHistory& poseHistory() const { return poses_; }
   const MapIntegrateTask& mapTask() const { return map_task_; }
   // The onboard inspection planner (null when flying fixed waypoints or a given route).
   const mission::InspectionPlanner* planner() const { return planner_.get(); }

@@ -49,6 +49,12 @@ for f in faces:
         assert f["capture_index"] == "-1", f
 assert len(seen) == d["inspected_voxels"], (len(seen), d["inspected_voxels"])
 assert d["mission_phase"] == "done" and d["mission_ok"], d["mission_phase"]
+# Every inspectable voxel left BN has one reason; the margin set is a subset; the flight side
+# placed the LiDAR within a degree of the truth (the emulated airframe's attitude lag, ATTITUDE at
+# 100 Hz and the packet-based sensor clock; 3.5 degrees without them).
+assert sum(d["uninspected_bn_why"].values()) == d["uninspected_by_map_label"]["bn"], (d["uninspected_bn_why"], d["uninspected_by_map_label"])
+assert 0 < d["inspectable_with_margin_voxels"] <= d["inspectable_voxels"], d["inspectable_with_margin_voxels"]
+assert 0 < d["sensor_attitude_error_max_deg"] < 1.0 and d["sensor_position_error_max_m"] < 0.1, (d["sensor_attitude_error_max_deg"], d["sensor_position_error_max_m"])
 pct = 100.0 * d["inspected_voxels"] / d["inspectable_voxels"]
 assert pct >= min_pct, f"inspected {d['inspected_voxels']} of {d['inspectable_voxels']} ({pct:.1f} %) < {min_pct} %"
 print(f"PASS {d['planner']} {d['scene']}: {d['inspected_voxels']}/{d['inspectable_voxels']} voxels ({pct:.1f} %), "

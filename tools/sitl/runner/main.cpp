@@ -1,6 +1,7 @@
 // gatsbi-sitl: one lockstep SITL mission (CONTRACT.md). See README.md beside this file.
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -30,6 +31,7 @@
 #include "firmware/topology.hpp"
 #include "firmware/version.hpp"
 #include "tools/sitl/runner/labels.hpp"
+#include "tools/sitl/runner/leftovers.hpp"
 #include "tools/sitl/baselines/baselines.hpp"
 #include "tools/sitl/world/autopilot.hpp"
 #include "tools/sitl/world/camera.hpp"
@@ -338,6 +340,25 @@ int main(int argc, char** argv) {
   const double clearance_m = params.vehicle.radius_m + params.vehicle.safety_margin_m;
   const auto insp = sitl::computeInspectable(*grid, faces, {.view = view, .clearance_m = clearance_m});
   const auto counts = sitl::countInspectable(*grid, faces, insp);
+  // The same with the planner's margins (band shrunk by 0.1 m + the capture tolerance at each end,
+  // cone and FOV by 2 degrees + asin(tolerance / distance)): what a planner that keeps its picture
+  // valid from anywhere within the capture tolerance can reach at best. A voxel inspectable only
+  // from a shell thinner than that (covered_bridge's deck and roof inside, 3 m apart with 1.1 m of
+  // clearance each) counts in inspectable_voxels but not here.
+  std::size_t inspectable_with_margin = 0;
+  {
+    sitl::ViewParams tight = view;
+    const double tol_m = params.mission.capture_tolerance_m;
+    tight.min_m += 0.1 + tol_m;
+    tight.max_m -= 0.1 + tol_m;
+    const double m_rad = 2.0 * M_PI / 180.0 + std::asin(std::min(1.0, tol_m / std::max(tight.min_m, 1e-3)));
+    tight.cone_rad = std::max(0.0, tight.cone_rad - m_rad);
+    tight.half_fov_rad = std::max(0.0, tight.half_fov_rad - m_rad);
+    if (tight.max_m > tight.min_m) {
+      const auto insp_margin = sitl::computeInspectable(*grid, faces, {.view = tight, .clearance_m = clearance_m});
+      inspectable_with_margin = sitl::countInspectable(*grid, faces, insp_margin).inspectable_voxels;
+    }
+  }
   // Voxel of each face (faces are sorted by voxel): an id per distinct voxel.
   std::vector<std::int32_t> face_voxel(faces.size());
   std::int32_t voxel_ids = 0;
@@ -487,6 +508,22 @@ int main(int argc, char** argv) {
   // --- run folder tables ---
   std::ofstream path_csv(dir + "path.csv"), coverage_csv(dir + "coverage.csv"), captures_csv(dir + "captures.csv");
   double min_clearance_m = 4.0, min_clearance_t_s = -1.0, closer_than_radius_s = 0.0;
+  // The flight side's sensor pose against the truth: position error (m) and attitude error (deg).
+  struct PoseErrors {
+    std::vector<double> attitude_deg;
+    double position_max_m = 0, attitude_sum_deg = 0;
+    void add(double p_m, double a_deg) {
+      position_max_m = std::max(position_max_m, p_m);
+      attitude_sum_deg += a_deg;
+      attitude_deg.push_back(a_deg);
+    }
+    double attitudeQuantileDeg(double q) {
+      if (attitude_deg.empty()) return 0.0;
+      const auto k = static_cast<std::size_t>(q * static_cast<double>(attitude_deg.size() - 1));
+      std::nth_element(attitude_deg.begin(), attitude_deg.begin() + static_cast<std::ptrdiff_t>(k), attitude_deg.end());
+      return attitude_deg[k];
+    }
+  } pose_error;
   // Take-off and landing are near the ground; clearance counts from the lowest height paths keep
   // (one ground voxel plus the clearance).
   const double ground_clear_z_m = scene->ground_z_m + grid->resolution_m() + params.vehicle.radius_m + params.vehicle.safety_margin_m;
@@ -563,6 +600,22 @@ int main(int argc, char** argv) {
       labels.push(p);
       lidar_link.a().send(p.bytes);
     });
+    // How well the flight side places the LiDAR (ten times a second, half a frame back, where the
+    // pose history interpolates): its sensor pose against the true one.
+    if (t % 100'000 == 0 && t > 0) {
+      const double ts = static_cast<double>(t) - 0.5 * static_cast<double>(frame_us);
+      vlp16::RigidTransform est;
+      const double sensor_us = std::fmod(ts + static_cast<double>(lidar_config.hour_offset_us), sitl::LabelSideChannel::kHourUs);
+      if (topo.poseHistory().sensorPoseAt(sensor_us, est)) {
+        const sitl::SensorPose tru = traj.poseAt(ts);
+        Eigen::Matrix3d r;
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) r(i, j) = est.rotation[static_cast<std::size_t>(i * 3 + j)];
+        const double pe = (sitl::Vec3(est.translation_m[0], est.translation_m[1], est.translation_m[2]) - tru.position_enu_m).norm();
+        const double ae = Eigen::AngleAxisd(r * tru.enu_from_sensor.transpose()).angle() * 180.0 / M_PI;
+        pose_error.add(pe, ae);
+      }
+    }
     last_sensor = now_sensor;
     last_t = t;
 
@@ -687,12 +740,14 @@ int main(int argc, char** argv) {
       ++left_by_label[static_cast<std::size_t>(l)];
     }
   }
+  const sitl::LeftoverReasons why_left =
+      sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, clearance_m);
   const std::string sha = fileSha256(log_path);
   const auto& mc = topo.semanticMap().counts();
   const double inspected_pct = counts.inspectable_voxels == 0 ? 0.0 : 100.0 * inspected_voxels / counts.inspectable_voxels;
   std::ostringstream r;
   r << "{\"scene\": " << jsonString(scene->name) << ", \"object_voxels\": " << counts.infrastructure_voxels
-    << ", \"inspectable_voxels\": " << counts.inspectable_voxels << ", \"inspected_voxels\": " << inspected_voxels
+    << ", \"inspectable_voxels\": " << counts.inspectable_voxels << ", \"inspectable_with_margin_voxels\": " << inspectable_with_margin << ", \"inspected_voxels\": " << inspected_voxels
     << ", \"flight_time_s\": " << num(armed_us * 1e-6, 2) << ", \"flight_distance_m\": " << num(distance_m, 2)
     << ", \"compute_s_max_iteration\": " << num(compute_max_s, 6) << ", \"compute_s_total\": " << num(compute_total_s, 3)
     << ", \"compute_s_max_replan\": " << num(replan_max_s, 6)
@@ -757,6 +812,13 @@ int main(int argc, char** argv) {
     << ", \"obstacle\": " << left_by_label[static_cast<std::size_t>(map::Label::kObstacle)]
     << ", \"bn\": " << left_by_label[static_cast<std::size_t>(map::Label::kInfraUninspected)]
     << ", \"bi\": " << left_by_label[static_cast<std::size_t>(map::Label::kInfraInspected)] << "}"
+    << ", \"uninspected_bn_why\": {\"face_not_free\": " << why_left.face_not_free << ", \"witness_occupied\": " << why_left.witness_occupied
+    << ", \"witness_unknown\": " << why_left.witness_unknown << ", \"sight_blocked\": " << why_left.sight_blocked
+    << ", \"grid_only_off\": " << why_left.grid_only_off << ", \"map_ok\": " << why_left.map_ok << "}"
+    << ", \"sensor_position_error_max_m\": " << num(pose_error.position_max_m, 4)
+    << ", \"sensor_attitude_error_mean_deg\": " << num(pose_error.attitude_deg.empty() ? 0.0 : pose_error.attitude_sum_deg / pose_error.attitude_deg.size(), 4)
+    << ", \"sensor_attitude_error_p99_deg\": " << num(pose_error.attitudeQuantileDeg(0.99), 4)
+    << ", \"sensor_attitude_error_max_deg\": " << num(pose_error.attitudeQuantileDeg(1.0), 4)
     << ", \"map_infrastructure_in_truth\": " << map_infra_in_truth << ", \"map_infrastructure_listed\": " << map_infra_total
     << ", \"map_bn_voxels\": " << mc.infra_uninspected << ", \"map_bi_voxels\": " << mc.infra_inspected
     << ", \"map_obstacle_voxels\": " << mc.obstacle << ", \"map_free_voxels\": " << mc.free

@@ -1,0 +1,86 @@
+#include "tools/sitl/runner/leftovers.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/map/voxel.hpp"
+
+namespace gatsbi::sitl {
+namespace {
+
+map::VoxelIndex toMap(const VoxelKey& v) { return {v.i, v.j, v.k}; }
+
+// Stages a face can reach, in order; a voxel keeps the furthest of its faces.
+enum Stage : int { kFaceNotFree = 0, kWitnessOccupied, kWitnessUnknown, kSightBlocked, kGridOnlyOff, kMapOk };
+
+// Some voxel centre within the band of face f passes the rule in the truth, camera aimed at the
+// face centre, with the clearance (the viewpoint generator only offers voxel centres).
+bool voxelCentreWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m) {
+  const double r = truth.resolution_m();
+  const Vec3 c = truth.faceCentre(f);
+  const int reach = static_cast<int>(std::ceil(view.max_m / r)) + 1;
+  const VoxelKey base = truth.keyOf(c);
+  for (int dk = -reach; dk <= reach; ++dk)
+    for (int dj = -reach; dj <= reach; ++dj)
+      for (int di = -reach; di <= reach; ++di) {
+        const VoxelKey q{base.i + di, base.j + dj, base.k + dk};
+        const Vec3 p = truth.centreOf(q);
+        const double d = (p - c).norm();
+        if (d < view.min_m || d > view.max_m) continue;
+        if (!faceInspectedBy(truth, f, p, (c - p) / d, view)) continue;
+        if (truth.positionFree(p, clearance_m)) return true;
+      }
+  return false;
+}
+
+int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, const map::SemanticMap& onboard,
+              const ViewParams& view, double clearance_m) {
+  const map::VoxelIndex across = map::neighbour(toMap(f.voxel), static_cast<int>(f.dir));
+  if (onboard.label(across) != map::Label::kFree) return kFaceNotFree;
+  int occupied = 0, unknown = 0;
+  map::forEachVoxelInBall(witness, clearance_m, onboard.resolutionM(), [&](map::VoxelIndex v) {
+    const map::Label l = onboard.label(v);
+    if (l == map::Label::kUnknown) ++unknown;
+    else if (l != map::Label::kFree) ++occupied;
+    return true;
+  });
+  if (occupied > 0) return kWitnessOccupied;
+  if (unknown > 0) return kWitnessUnknown;
+  if (!onboard.lineOfSight(witness, truth.faceCentre(f), toMap(f.voxel))) return kSightBlocked;
+  if (!voxelCentreWitness(truth, f, view, clearance_m)) return kGridOnlyOff;
+  return kMapOk;
+}
+
+}  // namespace
+
+LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
+                                  std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
+                                  std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
+                                  const ViewParams& view, double clearance_m) {
+  LeftoverReasons out;
+  for (std::size_t f = 0; f < faces.size();) {
+    std::size_t end = f;
+    while (end < faces.size() && faces[end].voxel == faces[f].voxel) ++end;
+    const auto id = static_cast<std::size_t>(face_voxel[f]);
+    const bool bn = onboard.label(toMap(faces[f].voxel)) == map::Label::kInfraUninspected;
+    if (bn && voxel_done[id] == 0) {
+      int best = -1;
+      for (std::size_t g = f; g < end; ++g)
+        if (inspectable[g].inspectable)
+          best = std::max(best, faceStage(truth, faces[g], inspectable[g].witness_enu_m, onboard, view, clearance_m));
+      switch (best) {
+        case kFaceNotFree: ++out.face_not_free; break;
+        case kWitnessOccupied: ++out.witness_occupied; break;
+        case kWitnessUnknown: ++out.witness_unknown; break;
+        case kSightBlocked: ++out.sight_blocked; break;
+        case kGridOnlyOff: ++out.grid_only_off; break;
+        case kMapOk: ++out.map_ok; break;
+        default: break;  // not inspectable in the truth
+      }
+    }
+    f = end;
+  }
+  return out;
+}
+
+}  // namespace gatsbi::sitl

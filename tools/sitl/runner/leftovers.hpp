@@ -1,0 +1,42 @@
+#pragma once
+// Why an inspectable voxel was left uninspected, told from the end-of-run onboard map and the
+// ground truth (result.json `uninspected_bn_why`). For each such voxel the onboard map labels BN (the
+// planner knew it and had not inspected it), every face the truth can inspect is tried from the
+// truth's witness position (computeInspectable), and the voxel takes the most advanced stage any
+// face reached:
+//   face_not_free   the onboard map does not know the space across the face as free, so the face
+//                   is not exposed for the viewpoint generator;
+//   witness_occupied / witness_unknown
+//                   the vehicle's clearance ball at the witness holds a voxel the onboard map calls
+//                   occupied (blocked more than the truth) or does not know;
+//   sight_blocked   the onboard map blocks the line of sight from the witness to the face centre;
+//   grid_only_off   the witness passes everything in the onboard map, but no voxel-centre position
+//                   (the generator's candidates) passes the rule in the truth itself;
+//   map_ok          a voxel-centre position passes in the truth and the witness in the onboard map:
+//                   the planner could have planned it (given up, blacklisted, or out of time).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/map/semantic_map.hpp"
+#include "tools/sitl/world/voxels.hpp"
+
+namespace gatsbi::sitl {
+
+struct LeftoverReasons {
+  std::uint64_t face_not_free = 0;
+  std::uint64_t witness_occupied = 0;
+  std::uint64_t witness_unknown = 0;
+  std::uint64_t sight_blocked = 0;
+  std::uint64_t grid_only_off = 0;
+  std::uint64_t map_ok = 0;
+};
+
+// faces / inspectability as computeInspectable gave them (sorted by voxel); face_done[f] != 0 when
+// face f's voxel was inspected. Only voxels the onboard map labels BN are counted.
+LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
+                                  std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
+                                  std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
+                                  const ViewParams& view, double clearance_m);
+
+}  // namespace gatsbi::sitl
