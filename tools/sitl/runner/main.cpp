@@ -21,7 +21,10 @@
 #include "core/mission/leg_source.hpp"
 #include "core/vision/defects.hpp"
 #include "core/vision/image_source.hpp"
+#include "core/exec/alloc_hooks.hpp"
+#include "core/exec/arena.hpp"
 #include "drivers/linux/file_storage.hpp"
+#include "drivers/linux/memory.hpp"
 #include "drivers/linux/monotonic_clock.hpp"
 #include "drivers/mavlink/sha256.hpp"
 #include "drivers/sim/memory_transport.hpp"
@@ -441,6 +444,17 @@ int main(int argc, char** argv) {
     }
   }
 
+  // --- the memory budget ---
+  // From here on the heap is the flight build's arena of exec.memory_budget_mib, as in gatsbi: the
+  // world, its truth grid and the baselines' plans were made before and stay on malloc, so the
+  // arena's peak is the flight side's (plus the runner's per-frame scratch: packets, pictures).
+  const std::size_t arena_bytes = static_cast<std::size_t>(params.exec.memory_budget_mib) << 20;
+  linux_io::Reservation arena_mem = linux_io::reserveMemory(arena_bytes, false);
+  if (arena_mem.base == nullptr) return fail2(arena_mem.error + " (exec.memory_budget_mib)");
+  static exec::Arena arena;
+  arena.reset(arena_mem.base, arena_mem.bytes);
+  exec::installGlobalArena(&arena);
+
   // --- transports, devices, the flight topology ---
   sim::SteppedClock clock;
   linux_io::MonotonicClock wall_clock;
@@ -815,6 +829,11 @@ int main(int argc, char** argv) {
     << ", \"uninspected_bn_why\": {\"face_not_free\": " << why_left.face_not_free << ", \"witness_occupied\": " << why_left.witness_occupied
     << ", \"witness_unknown\": " << why_left.witness_unknown << ", \"sight_blocked\": " << why_left.sight_blocked
     << ", \"grid_only_off\": " << why_left.grid_only_off << ", \"map_ok\": " << why_left.map_ok << "}"
+    << ", \"memory_budget_mib\": " << params.exec.memory_budget_mib
+    << ", \"memory_peak_mib\": " << num(static_cast<double>(exec::globalArenaStats().peak_bytes) / (1 << 20), 1)
+    << ", \"memory_refused\": " << exec::globalArenaStats().failures
+    << ", \"map_share_mib\": " << params.exec.map_share_mib
+    << ", \"map_memory_peak_mib\": " << num(static_cast<double>(topo.semanticMap().memory().peakBytes()) / (1 << 20), 1)
     << ", \"sensor_position_error_max_m\": " << num(pose_error.position_max_m, 4)
     << ", \"sensor_attitude_error_mean_deg\": " << num(pose_error.attitude_deg.empty() ? 0.0 : pose_error.attitude_sum_deg / pose_error.attitude_deg.size(), 4)
     << ", \"sensor_attitude_error_p99_deg\": " << num(pose_error.attitudeQuantileDeg(0.99), 4)
