@@ -1,6 +1,7 @@
 #include "tools/sitl/world/lidar.hpp"
 
 #include <cmath>
+#include <numbers>
 
 namespace gatsbi::sitl {
 namespace {
@@ -30,6 +31,11 @@ SensorPose LinearSensorTrajectory::poseAt(double t) const {
 Vlp16Emulator::Vlp16Emulator(const World& world, const Vlp16Config& config) : world_(world), config_(config) {
   if (!(config_.rpm > 0)) config_.rpm = 600.0;
   if (config_.revolution_stride == 0) config_.revolution_stride = 1;
+  for (unsigned l = 0; l < vlp16::kLaserCount; ++l) {
+    const vlp16::SensorXyz d = vlp16::sensorXyz(1.0, l, 0.0);  // azimuth 0: (0, cos ω, sin ω)
+    laser_cos_[l] = d.y_m;
+    laser_sin_[l] = d.z_m;
+  }
 }
 
 std::int64_t Vlp16Emulator::packetStartUs(std::uint64_t n) const {
@@ -92,11 +98,22 @@ void Vlp16Emulator::encode(std::uint64_t n, const SensorTrajectory& trajectory, 
       const SensorPose pose = trajectory.poseAt(t_seq);
       const SensorPose next = trajectory.poseAt(t_seq + kFiringCycle_us);
       const Vec3 velocity_m_per_us = (next.position_enu_m - pose.position_enu_m) / kFiringCycle_us;
+      // The decoder's azimuth is linear in the laser within a sequence: one sincos for the first
+      // laser and one for the step, then a rotation per laser (the same direction to 1e-15; two
+      // sincos per ray were a tenth of a SITL run).
+      const double az0_cdeg = interpolatedAzimuth_cdeg(fields_, b, seq * kLaserCount);
+      double step_cdeg = interpolatedAzimuth_cdeg(fields_, b, seq * kLaserCount + 1) - az0_cdeg;
+      if (step_cdeg < -0.5 * kFullTurn_cdeg) step_cdeg += kFullTurn_cdeg;  // wrapped past 360 deg
+      const double step_rad = step_cdeg * (std::numbers::pi / 18000.0);
+      const double cos_step = std::cos(step_rad), sin_step = std::sin(step_rad);
+      double sin_az = std::sin(az0_cdeg * (std::numbers::pi / 18000.0)), cos_az = std::cos(az0_cdeg * (std::numbers::pi / 18000.0));
       for (unsigned l = 0; l < kLaserCount; ++l) {
         const unsigned c = seq * kLaserCount + l;
-        const double az_cdeg = interpolatedAzimuth_cdeg(fields_, b, c);
-        const SensorXyz d = sensorXyz(1.0, l, az_cdeg);
-        const Vec3 dir = pose.enu_from_sensor * Vec3(d.x_m, d.y_m, d.z_m);
+        const Vec3 d(laser_cos_[l] * sin_az, laser_cos_[l] * cos_az, laser_sin_[l]);  // sensorXyz(1, l, azimuth)
+        const double s_next = sin_az * cos_step + cos_az * sin_step;
+        cos_az = cos_az * cos_step - sin_az * sin_step;
+        sin_az = s_next;
+        const Vec3 dir = pose.enu_from_sensor * d;
         const Vec3 origin = pose.position_enu_m + velocity_m_per_us * (kLaserInterval_us * l);
         const RayHit hit = world_.raycast(origin, dir.normalized(), config_.max_range_m);
         ++stats_.rays;

@@ -118,6 +118,7 @@ class Vlp16Emulator {
   Vlp16Stats stats_;
   Vlp16Packet scratch_;
   vlp16::DataPacket fields_;
+  std::array<double, vlp16::kLaserCount> laser_cos_{}, laser_sin_{};  // each laser's elevation
 };
 
 }  // namespace gatsbi::sitl
