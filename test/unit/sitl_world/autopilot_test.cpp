@@ -110,6 +110,16 @@ struct Rig {
       client.poll();
     }
   }
+  // Arm, stream toward `to` for 1.2 s (PX4 wants the stream before OFFBOARD), switch to OFFBOARD
+  // and fly for settle_s.
+  void armIntoOffboard(const Vec3& to, double settle_s) {
+    client.command(kArm, {1, 0, 0, 0, 0, 0, 0});
+    target = to;
+    streaming = true;
+    run(1.2);
+    client.command(kSetMode, {1, 6, 0, 0, 0, 0, 0});
+    run(settle_s);
+  }
   std::uint8_t lastAck(std::uint16_t cmd) const {
     for (auto it = client.acks.rbegin(); it != client.acks.rend(); ++it)
       if (it->command == cmd) return it->result;
@@ -229,12 +239,7 @@ TEST(Autopilot, ArmTakeoffOffboardFlyLand) {
 
 TEST(Autopilot, OffboardLossFailsafeHolds) {
   Rig rig;
-  rig.client.command(kArm, {1, 0, 0, 0, 0, 0, 0});
-  rig.target = Vec3(3, -4, 6);
-  rig.streaming = true;
-  rig.run(1.2);
-  rig.client.command(kSetMode, {1, 6, 0, 0, 0, 0, 0});
-  rig.run(4.0);
+  rig.armIntoOffboard(Vec3(3, -4, 6), 4.0);
   ASSERT_EQ(rig.ap->mode(), Px4Mode::kOffboard);
   rig.streaming = false;
   rig.run(0.4);
@@ -364,13 +369,8 @@ TEST(Autopilot, AttitudeAndOdometryCarryTheTrueTilt) {
   // Both at 100 Hz, so that each 10 ms step ends with a fresh pair.
   rig.client.command(kInterval, {30, 10'000, 0, 0, 0, 0, 0});
   rig.client.command(kInterval, {331, 10'000, 0, 0, 0, 0, 0});
-  rig.client.command(kArm, {1, 0, 0, 0, 0, 0, 0});
-  rig.target = Vec3(3, -4, 6);
   rig.target_yaw = 0.7;
-  rig.streaming = true;
-  rig.run(1.2);
-  rig.client.command(kSetMode, {1, 6, 0, 0, 0, 0, 0});
-  rig.run(3.0);
+  rig.armIntoOffboard(Vec3(3, -4, 6), 3.0);
   rig.target = Vec3(20, 5, 6);  // accelerate hard: a visible tilt
   bool saw_tilt = false;
   for (int i = 0; i < 20; ++i) {
@@ -396,12 +396,7 @@ TEST(Autopilot, AttitudeAndOdometryCarryTheTrueTilt) {
 // allows in one 10 ms step; without the lag the tilt stepped by the whole 22 degrees at once.
 TEST(Autopilot, AttitudeRespondsWithTheAirframeLag) {
   Rig rig;
-  rig.client.command(kArm, {1, 0, 0, 0, 0, 0, 0});
-  rig.target = Vec3(3, -4, 6);
-  rig.streaming = true;
-  rig.run(1.2);
-  rig.client.command(kSetMode, {1, 6, 0, 0, 0, 0, 0});
-  rig.run(6.0);  // settled at the target
+  rig.armIntoOffboard(Vec3(3, -4, 6), 6.0);  // settled at the target
   const MultirotorLimits limits;
   ASSERT_GT(limits.tilt_time_constant_s, 0.0);
   // Tilt change in 10 ms, about: the full tilt (atan(max accel / g)) times 1 - exp(-dt / tau);
@@ -431,12 +426,7 @@ TEST(Autopilot, AttitudeRespondsWithTheAirframeLag) {
 TEST(Autopilot, Deterministic) {
   auto trace = [] {
     Rig rig;
-    rig.client.command(kArm, {1, 0, 0, 0, 0, 0, 0});
-    rig.target = Vec3(10, 2, 5);
-    rig.streaming = true;
-    rig.run(1.2);
-    rig.client.command(kSetMode, {1, 6, 0, 0, 0, 0, 0});
-    rig.run(5.0);
+    rig.armIntoOffboard(Vec3(10, 2, 5), 5.0);
     return rig.ap->positionEnu();
   };
   EXPECT_EQ(trace(), trace());
