@@ -144,6 +144,8 @@ constexpr std::array kSchema{
              "An infrastructure voxel hit in this many scans (net of misses) stays occupied: a thin or curved surface crossing a voxel lets most rays through, and its faces would flicker. 0: OctoMap's rule."),
     intParam(GATSBI_PARAM(map, pin_obstacle_hits), "scans", 2, 0, 100,
              "The same for obstacles (trees, terrain): a flickering one would let paths through it. Anything that moves leaves blocked space behind. 0: OctoMap's rule."),
+    floatParam(GATSBI_PARAM(map, tree_reserve_mib), "MiB", 0.0, 0.0, 65536.0,
+               "Of the map's share, MiB taken and touched at start-up, so that a growing map makes no heap calls or page faults in flight (all of the tree's part if more). 0: the tree takes 64 KiB chunks as it grows."),
     // [planner]
     floatParam(GATSBI_PARAM(planner, dd), "ratio", 1.25, 1.0, 10.0,
                "Discrepancy DD: re-solve when the first leg's RRT* length exceeds DD x Euclidean."),
@@ -227,6 +229,8 @@ constexpr std::array kSchema{
 constexpr std::array kCrossChecks{
     CrossCheck{"exec.map_share_mib", Relation::kLess, "exec.memory_budget_mib",
                "the map's share must leave room for the planners and the log"},
+    CrossCheck{"map.tree_reserve_mib", Relation::kLessEqual, "exec.map_share_mib",
+               "the map's reserve is taken from its share"},
     CrossCheck{"log.flush_rate_hz", Relation::kLessEqual, "exec.base_rate_hz",
                "a task cannot run more often than the scheduler's frames"},
     CrossCheck{"mavlink.setpoint_rate_hz", Relation::kLessEqual, "exec.base_rate_hz",

@@ -120,6 +120,7 @@ struct Params {
     double ground_height_m = 0.0;
     std::uint32_t pin_infrastructure_hits = 0;
     std::uint32_t pin_obstacle_hits = 0;
+    double tree_reserve_mib = 0.0;
     bool operator==(const Map&) const = default;
   } map;
 

@@ -10,4 +10,4 @@ add_test(NAME firmware_static_aarch64
                  qemu-aarch64-static)
 set_tests_properties(firmware_static_flight firmware_static_aarch64 PROPERTIES PASS_REGULAR_EXPRESSION "PASS")
 
-gatsbi_test(firmware_mount_test SOURCES mount_test.cpp LIBS gatsbi_firmware)
+gatsbi_test(firmware_mount_test SOURCES mount_test.cpp LIBS gatsbi_firmware gatsbi_global_arena)

@@ -8,6 +8,7 @@
 
 #include "firmware/flight_tasks.hpp"
 #include "firmware/map_integrate.hpp"
+#include "firmware/topology.hpp"
 
 namespace gatsbi::firmware {
 namespace {
@@ -124,6 +125,26 @@ TEST(PoseHistory, SensorClockOffsetKeepsTheTightestBoundAndRestartsOnAJump) {
   EXPECT_DOUBLE_EQ(poses.offsetUs(), 500.0);
   poses.observeSensorTime(3'599'999'000.0, 3'000'000);  // the sensor's hour wrapped: a new offset
   EXPECT_DOUBLE_EQ(poses.offsetUs(), 3'000'000.0 - 3'599'999'000.0);
+}
+
+// Every [map] key reaches the map: a key dropped here would be validated, documented and ignored.
+TEST(MapConfigFrom, CarriesEveryMapKey) {
+  config::Params p;
+  p.map.resolution_m = 0.5;
+  p.map.max_range_m = 25.0;
+  p.map.ground_height_m = -3.0;
+  p.map.pin_infrastructure_hits = 3;
+  p.map.pin_obstacle_hits = 4;
+  p.map.tree_reserve_mib = 96.0;
+  p.exec.map_share_mib = 512;
+  const map::MapConfig c = mapConfigFrom(p);
+  EXPECT_EQ(c.resolution_m, 0.5);
+  EXPECT_EQ(c.max_range_m, 25.0);
+  EXPECT_EQ(c.segmentation.ground_height_m, -3.0);
+  EXPECT_EQ(c.pin_infrastructure_hits, 3);
+  EXPECT_EQ(c.pin_obstacle_hits, 4);
+  EXPECT_EQ(c.tree_reserve_mib, 96.0);
+  EXPECT_EQ(c.memory_mib, 512.0);
 }
 
 }  // namespace
