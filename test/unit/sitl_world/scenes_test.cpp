@@ -86,5 +86,41 @@ TEST(Scenes, ObstaclesAreTagged) {
   EXPECT_EQ(pipe.tag, SurfaceTag::kInfrastructure);
 }
 
+// Every solid the builder makes is wound outward (counter-clockwise seen from outside), so the
+// STL the runner writes carries outward normals for an outside checker. For these convex solids
+// each triangle's normal points away from the solid's centre, and the signed volume is positive.
+void expectOutward(const std::vector<Triangle>& tris, const Vec3& centre, const char* what) {
+  ASSERT_FALSE(tris.empty()) << what;
+  double volume_m3 = 0;
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    const Triangle& t = tris[i];
+    const Vec3 mid = (t.a_enu_m + t.b_enu_m + t.c_enu_m) / 3.0;
+    EXPECT_GT(t.normal().dot(mid - centre), 0.0) << what << " triangle " << i;
+    volume_m3 += t.a_enu_m.dot(t.b_enu_m.cross(t.c_enu_m)) / 6.0;
+  }
+  EXPECT_GT(volume_m3, 0.0) << what;
+}
+
+TEST(MeshBuilder, SolidsAreWoundOutward) {
+  const auto solid = [](auto&& make) {
+    MeshBuilder m;
+    make(m);
+    return m.triangles();
+  };
+  expectOutward(solid([](MeshBuilder& m) { m.box(Vec3(1, 2, 3), Vec3(0.5, 1, 2), 0.3); }), Vec3(1, 2, 3), "box");
+  expectOutward(solid([](MeshBuilder& m) { m.beam(Vec3(0, 0, 5), Vec3(6, 0, 5), 1.0, 0.5); }), Vec3(3, 0, 5),
+                "horizontal beam");
+  expectOutward(solid([](MeshBuilder& m) { m.beam(Vec3(0, 0, 0), Vec3(4, 3, 5), 0.4, 0.6); }), Vec3(2, 1.5, 2.5),
+                "diagonal beam");
+  expectOutward(solid([](MeshBuilder& m) { m.beam(Vec3(1, 1, 0), Vec3(1, 1, 6), 0.3, 0.3); }), Vec3(1, 1, 3),
+                "vertical beam");
+  expectOutward(solid([](MeshBuilder& m) { m.cylinder(Vec3(0, 0, 1), Vec3::UnitZ(), 2.0, 4.0, 16); }),
+                Vec3(0, 0, 3), "upright cylinder");
+  expectOutward(solid([](MeshBuilder& m) { m.cylinder(Vec3(-3, 2, 2), Vec3::UnitX(), 0.5, 6.0, 12); }),
+                Vec3(0, 2, 2), "lying cylinder");
+  expectOutward(solid([](MeshBuilder& m) { m.cone(Vec3(0, 0, 0), Vec3(0, 0, 3), 1.0, 12); }), Vec3(0, 0, 1),
+                "cone");
+}
+
 }  // namespace
 }  // namespace gatsbi::sitl

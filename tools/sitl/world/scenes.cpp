@@ -316,12 +316,14 @@ void MeshBuilder::beam(const Vec3& a, const Vec3& b, double width_m, double heig
   const Vec3 up = side.cross(u).normalized();
   const Vec3 w = 0.5 * width_m * side, h = 0.5 * height_m * up;
   const Vec3 p[4] = {-w - h, w - h, w + h, -w + h};
+  // (side, up, u) is left-handed (side × up = −u): outward winding runs p[i] → p[i+1] on the end
+  // at a and the other way round on the end at b.
   for (int i = 0; i < 4; ++i) {
     const int j = (i + 1) % 4;
-    quad(a + p[i], a + p[j], b + p[j], b + p[i]);
+    quad(a + p[i], b + p[i], b + p[j], a + p[j]);
   }
-  quad(a + p[0], a + p[3], a + p[2], a + p[1]);
-  quad(b + p[0], b + p[1], b + p[2], b + p[3]);
+  quad(a + p[0], a + p[1], a + p[2], a + p[3]);
+  quad(b + p[0], b + p[3], b + p[2], b + p[1]);
 }
 
 void MeshBuilder::cylinder(const Vec3& base, const Vec3& axis, double radius_m, double length_m, int segments, bool caps) {
