@@ -101,6 +101,28 @@ inline bool startRayWalk(const float end[3], const std::int32_t ev[3], const std
   return true;
 }
 
+// The clipped walk both tracers share: steps the ray through the voxels of [lo, hi] it crosses
+// and hands each to mark(cur); a segment meets a box in one interval, so it stops on leaving.
+template <class Mark>
+inline void walkClipped(RayWalk& w, const std::int32_t ov[3], const std::int32_t lo[3], const std::int32_t hi[3], double length,
+                        Mark&& mark) {
+  std::int32_t cur[3] = {ov[0], ov[1], ov[2]};
+  bool entered = false;
+  for (; w.n > 0; --w.n) {
+    const bool inside = cur[0] >= lo[0] && cur[0] <= hi[0] && cur[1] >= lo[1] && cur[1] <= hi[1] && cur[2] >= lo[2] && cur[2] <= hi[2];
+    if (inside) {
+      entered = true;
+      mark(cur);
+    } else if (entered) {
+      break;
+    }
+    int a = w.tmax[0] < w.tmax[1] ? (w.tmax[0] < w.tmax[2] ? 0 : 2) : (w.tmax[1] < w.tmax[2] ? 1 : 2);
+    cur[a] += w.step[a];
+    w.tmax[a] = (--w.rem[a] == 0) ? kInf : w.tmax[a] + w.tdelta[a];
+    if (w.n <= kTailSteps && w.n > 1 && std::min(w.tmax[0], std::min(w.tmax[1], w.tmax[2])) > length) break;
+  }
+}
+
 // Whether the ray's index box (origin and end voxels) meets the box [lo, hi].
 inline bool rayMeetsBox(const std::int32_t ov[3], const std::int32_t ev[3], const std::int32_t lo[3], const std::int32_t hi[3]) {
   for (int a = 0; a < 3; ++a)
@@ -1006,29 +1028,10 @@ void SemanticMap::traceRaysTiled(const Eigen::Vector3d& origin, std::size_t ray_
     if (!rayMeetsBox(ov, ev, sub.lo, sub.hi)) continue;
     RayWalk w;
     if (!startRayWalk(ray.end, ev, ov, o, of, r, w)) continue;
-    const double length = w.lf;
-    double(&tmax)[3] = w.tmax;
-    const double(&tdelta)[3] = w.tdelta;
-    std::int32_t(&rem)[3] = w.rem;
-    const std::int32_t(&step)[3] = w.step;
-    std::int64_t& n = w.n;
-    std::int32_t cur[3] = {ov[0], ov[1], ov[2]};
-    bool entered = false;
-    for (; n > 0; --n) {
-      const bool inside = cur[0] >= sub.lo[0] && cur[0] <= sub.hi[0] && cur[1] >= sub.lo[1] && cur[1] <= sub.hi[1] &&
-                          cur[2] >= sub.lo[2] && cur[2] <= sub.hi[2];
-      if (inside) {
-        entered = true;
-        const std::uint32_t bit = part[0][cur[0] - sub.lo[0]] + part[1][cur[1] - sub.lo[1]] + part[2][cur[2] - sub.lo[2]];
-        bits[bit >> 6] |= 1ull << (bit & 63);
-      } else if (entered) {
-        break;  // a segment meets a box in one interval
-      }
-      int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
-      cur[a] += step[a];
-      tmax[a] = (--rem[a] == 0) ? kInf : tmax[a] + tdelta[a];
-      if (n <= kTailSteps && n > 1 && std::min(tmax[0], std::min(tmax[1], tmax[2])) > length) break;
-    }
+    walkClipped(w, ov, sub.lo, sub.hi, w.lf, [&](const std::int32_t cur[3]) {
+      const std::uint32_t bit = part[0][cur[0] - sub.lo[0]] + part[1][cur[1] - sub.lo[1]] + part[2][cur[2] - sub.lo[2]];
+      bits[bit >> 6] |= 1ull << (bit & 63);
+    });
   }
 }
 
@@ -1232,23 +1235,10 @@ void SemanticMap::traceRaysInBox(const Eigen::Vector3d& origin, std::size_t ray_
         if (n <= kTailSteps && n > 1 && std::min(t0, std::min(t1, t2)) > length) break;
       }
     } else {
-      std::int32_t cur[3] = {ov[0], ov[1], ov[2]};
-      bool entered = false;
-      for (; n > 0; --n) {
-        const bool inside = cur[0] >= sub.lo[0] && cur[0] <= sub.hi[0] && cur[1] >= sub.lo[1] && cur[1] <= sub.hi[1] &&
-                            cur[2] >= sub.lo[2] && cur[2] <= sub.hi[2];
-        if (inside) {
-          entered = true;
-          const std::int64_t lin = (cur[0] - sub.lo[0]) + stride[1] * (cur[1] - sub.lo[1]) + stride[2] * (cur[2] - sub.lo[2]);
-          bits[lin >> 6] |= 1ull << (lin & 63);
-        } else if (entered) {
-          break;  // a segment meets a box in one interval
-        }
-        int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
-        cur[a] += step[a];
-        tmax[a] = (--rem[a] == 0) ? kInf : tmax[a] + tdelta[a];
-        if (n <= kTailSteps && n > 1 && std::min(tmax[0], std::min(tmax[1], tmax[2])) > length) break;
-      }
+      walkClipped(w, ov, sub.lo, sub.hi, length, [&](const std::int32_t cur[3]) {
+        const std::int64_t lin = (cur[0] - sub.lo[0]) + stride[1] * (cur[1] - sub.lo[1]) + stride[2] * (cur[2] - sub.lo[2]);
+        bits[lin >> 6] |= 1ull << (lin & 63);
+      });
     }
   }
 }
