@@ -55,16 +55,20 @@ double SemanticMap::distanceToBlockVox(const std::int64_t lo[3], std::int64_t si
   return std::sqrt(d2);
 }
 
-void SemanticMap::removeChild(SemanticNode* parent, unsigned c, unsigned child_depth, std::uint64_t& dropped_known) {
-  const SemanticNode* child = parent->child(c);
-  if (child == nullptr) return;
+std::uint64_t SemanticMap::uncountSubtree(const SemanticNode* node, unsigned depth) {
   LabelCounts lc;
-  subtreeCounts(child, child_depth, lc);
+  subtreeCounts(node, depth, lc);
   addCounts(Label::kFree, lc.free, -1);
   addCounts(Label::kObstacle, lc.obstacle, -1);
   addCounts(Label::kInfraUninspected, lc.infra_uninspected, -1);
   addCounts(Label::kInfraInspected, lc.infra_inspected, -1);
-  dropped_known += lc.free + lc.obstacle + lc.infra_uninspected + lc.infra_inspected;
+  return lc.free + lc.obstacle + lc.infra_uninspected + lc.infra_inspected;
+}
+
+void SemanticMap::removeChild(SemanticNode* parent, unsigned c, unsigned child_depth, std::uint64_t& dropped_known) {
+  const SemanticNode* child = parent->child(c);
+  if (child == nullptr) return;
+  dropped_known += uncountSubtree(child, child_depth);
   tree_.deleteChildSubtree(parent, c);
 }
 
@@ -128,12 +132,7 @@ bool SemanticMap::coarsenFar(SemanticNode* node, unsigned depth, const std::int6
     summarize(child, cdepth, occ_log_, s);
     const bool occupied = s.max_log >= occ_log_;
     if (occupied || s.known_voxels == blockVoxels(cdepth)) {
-      LabelCounts lc;
-      subtreeCounts(child, cdepth, lc);
-      addCounts(Label::kFree, lc.free, -1);
-      addCounts(Label::kObstacle, lc.obstacle, -1);
-      addCounts(Label::kInfraUninspected, lc.infra_uninspected, -1);
-      addCounts(Label::kInfraInspected, lc.infra_inspected, -1);
+      uncountSubtree(child, cdepth);
       for (unsigned g = 0; g < 8; ++g) tree_.deleteChildSubtree(child, g);
       child->setLogOdds(s.max_log);
       child->setSemantic(occupied ? s.occupied_semantic : 0);

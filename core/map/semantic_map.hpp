@@ -299,6 +299,9 @@ class SemanticMap {
   const SemanticNode* findLeaf(const octomap::OcTreeKey& key, unsigned* depth) const;
   void addCounts(Label l, std::uint64_t voxels, std::int64_t sign);
   void subtreeCounts(const SemanticNode* node, unsigned depth, LabelCounts& c) const;
+  // Takes a subtree's known voxels out of the label counts (before it is removed or coarsened);
+  // returns how many there were.
+  std::uint64_t uncountSubtree(const SemanticNode* node, unsigned depth);
 
   // memory reduction (core/map/map_memory.cpp). The walkers return true when the node they were
   // given has lost all its children and must be deleted by its parent.
