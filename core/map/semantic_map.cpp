@@ -500,6 +500,8 @@ void SemanticMap::applyConfig(const MapConfig& in) {
   };
   pin_log_ = pinAt(c.pin_infrastructure_hits);
   pin_obstacle_log_ = pinAt(c.pin_obstacle_hits);
+  pin_first_hit_ = c.pin_infrastructure_hits == 1;
+  pin_obstacle_first_hit_ = c.pin_obstacle_hits == 1;
 
   if (c.mission_volume_enu_m) {
     has_mission_ = true;
@@ -1336,8 +1338,13 @@ bool SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
       if (v > clamp_max_log_) v = clamp_max_log_;
     }
     if (code & detail::kInfraFlag) s |= SemanticNode::kInfraBit;
-    if (!(s & SemanticNode::kPinnedBit) && v >= ((s & SemanticNode::kInfraBit) ? pin_log_ : pin_obstacle_log_)) {
+    const bool infra = (s & SemanticNode::kInfraBit) != 0;
+    const float pin_at = infra ? pin_log_ : pin_obstacle_log_;
+    // A pin of one hit takes any hit, whatever misses came before it: a surface that crosses only
+    // a corner of the voxel lets many rays through it before one lands on it.
+    if (!(s & SemanticNode::kPinnedBit) && (v >= pin_at || (infra ? pin_first_hit_ : pin_obstacle_first_hit_))) {
       s |= SemanticNode::kPinnedBit;
+      if (v < pin_at) v = pin_at;
       counters_.pinned_voxels += voxels;
     }
   } else if (s & SemanticNode::kPinnedBit) {

@@ -35,7 +35,8 @@ struct MapConfig {
   double clamp_max = 0.971;
   double occupancy_threshold = 0.5;
   // Surface pinning (0 = off, OctoMap's semantics): an infrastructure voxel hit in this many scans
-  // net (log-odds ≥ n · hit) stays occupied, misses no longer lower it. A 1 m voxel that a thin or
+  // net (log-odds ≥ n · hit) stays occupied, misses no longer lower it. At 1, any hit pins it,
+  // however many misses came before (its log-odds is raised to one hit's worth). A 1 m voxel that a thin or
   // curved surface only crosses lets most rays through, so under OctoMap's rule it flickers
   // between occupied and free, and the faces beside it appear and vanish. A static structure does
   // not move; a hit means surface inside the voxel.
@@ -319,6 +320,7 @@ class SemanticMap {
   float hit_log_ = 0, miss_log_ = 0, clamp_min_log_ = 0, clamp_max_log_ = 0, occ_log_ = 0;
   float pin_log_ = std::numeric_limits<float>::infinity();  // pin_infrastructure_hits · hit, or never
   float pin_obstacle_log_ = std::numeric_limits<float>::infinity();  // pin_obstacle_hits · hit, or never
+  bool pin_first_hit_ = false, pin_obstacle_first_hit_ = false;  // a pin of 1: any hit pins
   Segmenter segmenter_;
   SemanticOcTree tree_;
 

@@ -211,6 +211,34 @@ TEST(MapIntegrate, PinnedSurfaceVoxelsStayOccupiedWhenRaysPassThrough) {
   EXPECT_EQ(m.config().pin_obstacle_hits, 0);
 }
 
+TEST(MapIntegrate, APinOfOneTakesAHitAfterManyMisses) {
+  // Voxel (5, 0, 0) is carved free by 12 scans passing through it (a surface crossing only its
+  // corner), then one scan hits it.
+  const auto run = [](int pin_hits, PointClass cls) {
+    MapConfig c = config(1.0);
+    c.pin_infrastructure_hits = pin_hits;
+    c.pin_obstacle_hits = pin_hits;
+    auto m = std::make_unique<SemanticMap>(c);
+    for (int n = 0; n < 12; ++n) integrate(*m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(9.5f, 0.5f, 0.5f)}, {PointClass::kObstacle});
+    EXPECT_EQ(m->label({5, 0, 0}), Label::kFree);
+    integrate(*m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(5.5f, 0.5f, 0.5f)}, {cls});
+    EXPECT_EQ(m->recountLabels(), m->counts());
+    return m;
+  };
+  // OctoMap's rule and a pin of two: one hit after twelve misses stays free.
+  EXPECT_EQ(run(0, PointClass::kInfrastructure)->label({5, 0, 0}), Label::kFree);
+  EXPECT_EQ(run(2, PointClass::kObstacle)->label({5, 0, 0}), Label::kFree);
+  // A pin of one: occupied and pinned, and later passes do not free it.
+  for (PointClass cls : {PointClass::kInfrastructure, PointClass::kObstacle}) {
+    auto m = run(1, cls);
+    EXPECT_EQ(m->label({5, 0, 0}), cls == PointClass::kInfrastructure ? Label::kInfraUninspected : Label::kObstacle);
+    for (int n = 0; n < 5; ++n) integrate(*m, {0.5, 0.5, 0.5}, {Eigen::Vector3f(9.5f, 0.5f, 0.5f)}, {PointClass::kObstacle});
+    EXPECT_NE(m->label({5, 0, 0}), Label::kFree);
+    EXPECT_GE(m->counters().pinned_misses, 5u);
+    EXPECT_EQ(m->recountLabels(), m->counts());
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Segmentation
 
