@@ -168,7 +168,7 @@ Topology::Topology(const config::Params& params, PlatformIo io, std::string_view
     if (io.route != nullptr) {
       mission_.setLegSource(io.route);
     } else {
-      mission::PlannerSettings ps = mission::plannerSettingsFromParams(params, kPlannerWorkUnitsPerMs);
+      mission::PlannerSettings ps = mission::plannerSettingsFromParams(params, kPlannerWorkUnitsPerMs, kGtspUnitsPerWorkUnit);
       // The planner's share: half of what the map leaves of the memory budget. Its tables grow
       // with the square of the GTSP capacity (instance and solver costs, ~3 n^2 doubles).
       const double share_b = 0.5 * static_cast<double>(params.exec.memory_budget_mib - params.exec.map_share_mib) * 1024.0 * 1024.0;

@@ -65,6 +65,11 @@ struct PlatformIo {
 // Work units the planner counts per millisecond of its configured budgets (planner.*_budget_ms);
 // the SITL runner's lockstep scheduler grants anytime tasks the same 10 units per microsecond.
 inline constexpr std::uint64_t kPlannerWorkUnitsPerMs = 10'000;
+// The GTSP solvers count an edge-cost evaluation as a unit: 3.1 ns each on the reference x86-64
+// core (a SITL run's solve stage: 120 M units in 0.373 s), against the 100 ns of a planner unit
+// above, so 32 of them make one. Without it a "300 ms" solve was 3 M evaluations (~10 ms) in
+// flight, and the SITL charged it 0.7 s of simulated time, while the vehicle flew a stale tour.
+inline constexpr std::uint64_t kGtspUnitsPerWorkUnit = 32;
 
 // The map's settings from the parameters (exec.map_share_mib, map.*).
 map::MapConfig mapConfigFrom(const config::Params& p);

@@ -52,6 +52,21 @@ class Budget {
     const TimeUs end_us = clock_->nowUs() + duration_us;
     return Budget(clock_, end_us < deadline_us_ ? end_us : deadline_us_, w);
   }
+  // A slice for work counted in finer units, `per` of them to one of this budget's (a solver that
+  // counts edge evaluations, a few ns each, under a scheduler unit of ~100 ns): at most `units`
+  // fine units and what is left here times `per`; the same deadline. Charge this budget back
+  // with chargeFine(slice.workUsed(), per).
+  Budget sliceFine(std::uint64_t units, std::uint64_t per) const {
+    if (per == 0) per = 1;
+    const std::uint64_t left = workLeft();
+    const std::uint64_t fine_left = work_limit_ == kNoWorkLimit || left > kNoWorkLimit / per ? kNoWorkLimit : left * per;
+    return Budget(hasDeadline() ? clock_ : nullptr, hasDeadline() ? deadline_us_ : kNoDeadline, units < fine_left ? units : fine_left);
+  }
+  // Records fine units of work as this budget's units, rounded up (any work costs at least one).
+  void chargeFine(std::uint64_t fine_units, std::uint64_t per) {
+    if (per == 0) per = 1;
+    charge(fine_units / per + (fine_units % per != 0 ? 1 : 0));
+  }
   // Time left before the deadline (kNoDeadline when there is none); never negative.
   TimeUs timeLeftUs() const {
     if (!hasDeadline()) return kNoDeadline;

@@ -276,9 +276,9 @@ void InspectionPlanner::step(exec::Budget& budget) {
     case Stage::kBuild: stepBuild(); break;
     case Stage::kSolve: {
       const std::uint64_t left = settings_.gtsp_work_units > solve_work_ ? settings_.gtsp_work_units - solve_work_ : 0;
-      exec::Budget slice = budget.slice(left, exec::Budget::kNoDeadline);
+      exec::Budget slice = budget.sliceFine(left, settings_.gtsp_units_per_work_unit);
       const gtsp::SolveResult r = solver_->solve(slice);
-      budget.charge(slice.workUsed());
+      budget.chargeFine(slice.workUsed(), settings_.gtsp_units_per_work_unit);
       solve_work_ += std::max<std::uint64_t>(slice.workUsed(), 1);
       if (r.status != gtsp::Status::kOk) {
         ++counters_.build_failures;

@@ -63,7 +63,12 @@ struct PlannerSettings {
   motion::CheckerConfig checker;
   motion::LazyConfig lazy;
   double replan_period_s = 10.0;
-  std::uint64_t gtsp_work_units = 10'000'000;  // per iteration
+  std::uint64_t gtsp_work_units = 10'000'000;  // per iteration, in the solver's own units
+  // The GTSP solvers count one unit per edge-cost evaluation, a few ns; the budget the executive
+  // hands the planner counts units of ~100 ns (the scheduler's). A solve takes this many of its
+  // units per unit of the executive's, so that in lockstep it takes the simulated time it would
+  // take in flight. 1: the same units (tests that set gtsp_work_units directly).
+  std::uint64_t gtsp_units_per_work_unit = 1;
   std::uint64_t leg_work_units = 2'000'000;    // per leg plan (RRT* + shortcut)
   std::uint64_t lazy_work_units = 6'000'000;   // per lazy evaluation
   // Planning bounds (the geofence around home, known once the vehicle reports it), ENU metres.

@@ -1,7 +1,8 @@
 #pragma once
 // The mission planner's settings from the typed configuration. Header-only (reads plain structs).
 // work_units_per_ms converts the configuration's millisecond budgets into the work units the
-// planner counts (the same figure the scheduler uses for anytime tasks in lockstep).
+// planner counts (the same figure the scheduler uses for anytime tasks in lockstep);
+// gtsp_units_per_work_unit is how many of the GTSP solvers' finer units make one of those.
 #include <cstdint>
 
 #include "core/config/params.hpp"
@@ -10,7 +11,8 @@
 
 namespace gatsbi::mission {
 
-inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::uint64_t work_units_per_ms) {
+inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::uint64_t work_units_per_ms,
+                                                 std::uint64_t gtsp_units_per_work_unit = 1) {
   PlannerSettings s;
   s.mode = p.mission.planner == config::MissionPlanner::kFrontier ? PlannerMode::kFrontier : PlannerMode::kGatsbi;
   s.candidates = inspect::candidateConfigFromParams(p);
@@ -38,7 +40,8 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.checker.vehicle.margin_m = p.vehicle.safety_margin_m;
   s.lazy.dd_ratio = p.planner.dd;
   s.replan_period_s = p.planner.replan_period_s;
-  s.gtsp_work_units = static_cast<std::uint64_t>(p.planner.gtsp_budget_ms) * work_units_per_ms;
+  s.gtsp_units_per_work_unit = gtsp_units_per_work_unit;
+  s.gtsp_work_units = static_cast<std::uint64_t>(p.planner.gtsp_budget_ms) * work_units_per_ms * gtsp_units_per_work_unit;
   // RRT* counts an iteration (a nearest-neighbour query, a steer, collision checks: ~10 us) as
   // one unit, so its millisecond budget converts at 1/100 of the solvers' rate.
   s.leg_work_units = static_cast<std::uint64_t>(p.planner.rrt_budget_ms) * (work_units_per_ms / 100);

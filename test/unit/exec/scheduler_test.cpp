@@ -283,5 +283,25 @@ TEST(Budget, WorkAndTimeLimits) {
   EXPECT_FALSE(Budget::unlimited().hasDeadline());
 }
 
+TEST(Budget, FineSliceScalesTheWorkLeftAndChargesBackRoundedUp) {
+  sim::SteppedClock clock(1000);
+  Budget parent = Budget::both(clock, 1000, 100);
+  parent.charge(40);
+  Budget fine = parent.sliceFine(1'000'000, 32);  // 60 units left = 1920 fine units
+  EXPECT_EQ(fine.workLimit(), 1920u);
+  EXPECT_EQ(fine.deadlineUs(), parent.deadlineUs());
+  EXPECT_EQ(parent.sliceFine(100, 32).workLimit(), 100u);  // its own cap when smaller
+  fine.charge(65);
+  parent.chargeFine(fine.workUsed(), 32);  // 65 fine units: 2.03 units, charged 3
+  EXPECT_EQ(parent.workUsed(), 43u);
+  parent.chargeFine(0, 32);
+  EXPECT_EQ(parent.workUsed(), 43u);
+  // No work limit stays none, however fine; nor does a huge one overflow.
+  EXPECT_EQ(Budget::unlimited().sliceFine(Budget::kNoWorkLimit, 32).workLimit(), Budget::kNoWorkLimit);
+  EXPECT_EQ(Budget::work(Budget::kNoWorkLimit / 2).sliceFine(Budget::kNoWorkLimit, 32).workLimit(), Budget::kNoWorkLimit);
+  EXPECT_EQ(Budget::work(5).sliceFine(1000, 0).workLimit(), 5u);  // 0 is taken as 1
+  EXPECT_EQ(Budget::work(5).sliceFine(1000, 4).clock(), nullptr);
+}
+
 }  // namespace
 }  // namespace gatsbi::exec

@@ -246,5 +246,56 @@ TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClear
   EXPECT_GE((leg.stop.position_enu_m - r.v.position_enu_m).norm(), r.s.retreat_m);
 }
 
+// The GTSP solve counts edge evaluations; the executive's budget counts coarser units. With
+// gtsp_units_per_work_unit = 32 a frame's budget buys 32 times as many evaluations, so the same
+// solve spans a 32nd of the frames, and each frame is charged about its budget, not 32 times it.
+std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged) {
+  const auto m = inspect::test::mapWallScene(1.0);
+  PlannerSettings s;
+  s.candidates.resolution_m = 1.0;
+  s.candidates.camera.mount = inspect::Mount::kGimbal;
+  s.candidates.max_voxels = 1024;
+  s.max_gtsp_vertices = 1000;
+  s.gtsp_units_per_work_unit = per;
+  s.gtsp_work_units = 640'000;
+  InspectionPlanner p(s, *m);
+  VehicleView v;
+  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
+  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
+  v.position_enu_m = v.takeoff_enu_m;
+  p.observe(v);
+  Leg leg;
+  std::uint64_t frames = 0;
+  most_charged = 0;
+  for (int frame = 0; frame < 5'000 && p.stage() != Stage::kSnapshot && p.stage() != Stage::kLazy &&
+                      p.stage() != Stage::kTour && p.stage() != Stage::kFinished;
+       ++frame) {
+    v.t_s += 0.01;
+    (void)p.nextLeg(v, leg);  // asks for a leg: starts the first iteration
+    exec::Budget b = exec::Budget::work(20'000);
+    const bool solving = p.stage() == Stage::kSolve;
+    p.step(b);
+    if (solving) {
+      ++frames;
+      most_charged = std::max(most_charged, b.workUsed());
+    }
+  }
+  return frames;
+}
+
+TEST(InspectionPlanner, TheSolveChargesTheExecutiveInItsOwnUnits) {
+  std::uint64_t charged_1 = 0, charged_32 = 0;
+  const std::uint64_t frames_1 = solveFrames(1, charged_1);
+  const std::uint64_t frames_32 = solveFrames(32, charged_32);
+  // 640 000 evaluations at 20 000 a frame, give or take the solver's overshoot of one poll
+  // interval (2048 evaluations) per call; at 32 x 20 000 a frame, one frame.
+  EXPECT_GE(frames_1, 30u);
+  EXPECT_LE(frames_1, 33u);
+  EXPECT_EQ(frames_32, 1u);
+  EXPECT_LT(charged_1, 20'000u + 2'048u);
+  EXPECT_LE(charged_32, 20'000u + 2'048u / 32 + 1);  // rounded up
+  EXPECT_GT(charged_32, 20'000u / 2) << "the solve's evaluations are charged, scaled";
+}
+
 }  // namespace
 }  // namespace gatsbi::mission
