@@ -84,8 +84,10 @@ struct BaselineOptions {
   inspect::CameraModel camera = gimbalCamera();
   std::uint64_t seed = 1;
 
-  // GTSP: work units (edge-cost evaluations) of the first solve and of each lazy re-solve.
-  std::uint64_t gtsp_work_units = 3'000'000;
+  // GTSP: work units (edge-cost evaluations) of the first solve and of each lazy re-solve. The
+  // baselines plan once, before take-off, so they get a near-converged solve (30 M, ~0.1 s):
+  // arch_bridge's oracle tour is 587.3 m at 3 M, 565.0 m at 30 M, 559.2 m at 100 M.
+  std::uint64_t gtsp_work_units = 30'000'000;
   std::uint64_t resolve_work_units = 300'000;
   std::int32_t max_gtsp_vertices = 2500;  // oracle: candidate pool cap
   // Legs: RRT* + shortening work units per connection (a free straight line costs ~1).
