@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/inspect/viewpoints.hpp"
 #include "core/mission/leg_source.hpp"
 #include "core/vision/defects.hpp"
 #include "core/vision/image_source.hpp"
@@ -343,20 +344,22 @@ int main(int argc, char** argv) {
   const double clearance_m = params.vehicle.radius_m + params.vehicle.safety_margin_m;
   const auto insp = sitl::computeInspectable(*grid, faces, {.view = view, .clearance_m = clearance_m});
   const auto counts = sitl::countInspectable(*grid, faces, insp);
-  // The same with the planner's margins (band shrunk by 0.1 m + the capture tolerance at each end,
-  // cone and FOV by 2 degrees + asin(tolerance / distance)): what a planner that keeps its picture
-  // valid from anywhere within the capture tolerance can reach at best. A voxel inspectable only
-  // from a shell thinner than that (covered_bridge's deck and roof inside, 3 m apart with 1.1 m of
-  // clearance each) counts in inspectable_voxels but not here.
+  // The same with the planner's margins (inspect::CandidateConfig's band, cone and FOV margins, the
+  // band shrunk by the capture tolerance at each end too, cone and FOV by asin(tolerance / nearest
+  // distance) more): what a planner that keeps its picture valid from anywhere within the capture
+  // tolerance can reach at best. A voxel inspectable only from a shell thinner than that
+  // (covered_bridge's deck and roof inside, 3 m apart with 1.1 m of clearance each) counts in
+  // inspectable_voxels but not here.
   std::size_t inspectable_with_margin = 0;
   {
+    const inspect::CandidateConfig margins;
     sitl::ViewParams tight = view;
     const double tol_m = params.mission.capture_tolerance_m;
-    tight.min_m += 0.1 + tol_m;
-    tight.max_m -= 0.1 + tol_m;
-    const double m_rad = 2.0 * M_PI / 180.0 + std::asin(std::min(1.0, tol_m / std::max(tight.min_m, 1e-3)));
-    tight.cone_rad = std::max(0.0, tight.cone_rad - m_rad);
-    tight.half_fov_rad = std::max(0.0, tight.half_fov_rad - m_rad);
+    tight.min_m += margins.margin_distance_m + tol_m;
+    tight.max_m -= margins.margin_distance_m + tol_m;
+    const double tol_rad = std::asin(std::min(1.0, tol_m / std::max(tight.min_m, 1e-3)));
+    tight.cone_rad = std::max(0.0, tight.cone_rad - margins.margin_cone_rad - tol_rad);
+    tight.half_fov_rad = std::max(0.0, tight.half_fov_rad - margins.margin_fov_rad - tol_rad);
     if (tight.max_m > tight.min_m) {
       const auto insp_margin = sitl::computeInspectable(*grid, faces, {.view = tight, .clearance_m = clearance_m});
       inspectable_with_margin = sitl::countInspectable(*grid, faces, insp_margin).inspectable_voxels;
@@ -525,11 +528,16 @@ int main(int argc, char** argv) {
   // The flight side's sensor pose against the truth: position error (m) and attitude error (deg).
   struct PoseErrors {
     std::vector<double> attitude_deg;
-    double position_max_m = 0, attitude_sum_deg = 0;
+    double position_max_m = 0;
     void add(double p_m, double a_deg) {
       position_max_m = std::max(position_max_m, p_m);
-      attitude_sum_deg += a_deg;
       attitude_deg.push_back(a_deg);
+    }
+    double attitudeMeanDeg() const {
+      if (attitude_deg.empty()) return 0.0;
+      double sum = 0;
+      for (const double a : attitude_deg) sum += a;
+      return sum / static_cast<double>(attitude_deg.size());
     }
     double attitudeQuantileDeg(double q) {
       if (attitude_deg.empty()) return 0.0;
@@ -835,7 +843,7 @@ int main(int argc, char** argv) {
     << ", \"map_share_mib\": " << params.exec.map_share_mib
     << ", \"map_memory_peak_mib\": " << num(static_cast<double>(topo.semanticMap().memory().peakBytes()) / (1 << 20), 1)
     << ", \"sensor_position_error_max_m\": " << num(pose_error.position_max_m, 4)
-    << ", \"sensor_attitude_error_mean_deg\": " << num(pose_error.attitude_deg.empty() ? 0.0 : pose_error.attitude_sum_deg / pose_error.attitude_deg.size(), 4)
+    << ", \"sensor_attitude_error_mean_deg\": " << num(pose_error.attitudeMeanDeg(), 4)
     << ", \"sensor_attitude_error_p99_deg\": " << num(pose_error.attitudeQuantileDeg(0.99), 4)
     << ", \"sensor_attitude_error_max_deg\": " << num(pose_error.attitudeQuantileDeg(1.0), 4)
     << ", \"map_infrastructure_in_truth\": " << map_infra_in_truth << ", \"map_infrastructure_listed\": " << map_infra_total
