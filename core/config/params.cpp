@@ -157,6 +157,8 @@ constexpr std::array kSchema{
              "Time budget of one RRT* query; the best path so far is used when it runs out."),
     intParam(GATSBI_PARAM(planner, max_viewpoints_per_face), "", 32, 1, 1024,
              "Candidate viewpoints kept per exposed face (the GTSP cluster size cap)."),
+    flagParam(GATSBI_PARAM(planner, half_voxel_viewpoints), true,
+              "A face no voxel centre can inspect tries the half-voxel lattice (faces seen only from a thin shell)."),
     intParam(GATSBI_PARAM(planner, seed), "", 1, 0, kMaxSeed,
              "Seed of the planners' random generators."),
     floatParam(GATSBI_PARAM(planner, horizon_m), "m", 0.0, 0.0, 1000.0,

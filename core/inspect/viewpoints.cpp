@@ -90,7 +90,9 @@ ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(
   if (res_m_ > 0 && std::isfinite(res_m_) && plan_view_.valid()) {
     const double lateral = plan_view_.max_m * std::sin(plan_view_.cone_rad);
     const double depth = plan_view_.max_m - plan_view_.min_m * std::cos(plan_view_.cone_rad);
-    const double n_lat = std::floor(2.0 * lateral / res_m_) + 2.0, n_dep = std::floor(depth / res_m_) + 2.0;
+    // The half-voxel lattice has twice the points per axis.
+    const double div = config_.half_voxel_fallback ? 2.0 : 1.0;
+    const double n_lat = std::floor(2.0 * lateral * div / res_m_) + 2.0, n_dep = std::floor(depth * div / res_m_) + 2.0;
     cells = static_cast<std::size_t>(std::min(n_lat * n_lat * n_dep, static_cast<double>(config_.max_cells_per_face)));
     const double c_vox = std::ceil(2.0 * config_.clearance_m / res_m_) + 1.0;
     clearance_cost_ = static_cast<std::uint64_t>(std::min(c_vox * c_vox * c_vox, 1e9));
@@ -116,6 +118,7 @@ ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(
   pos_pairs_.assign(pairs_.size(), 0);
   assigned_.assign(pairs_.size(), 0);
   stamp_.assign(config_.max_voxels, -1);
+  off_centre_kept_.resize(config_.half_voxel_fallback ? std::min<std::size_t>(config_.max_positions, 4096) : 0);
   observe_pairs_.resize(config_.max_observations);
   observe_order_.resize(config_.observe_per_voxel > 0 ? config_.max_voxels : 0);
   observe_chosen_.resize(config_.observe_per_voxel > 0 ? 256 : 0);
@@ -127,6 +130,7 @@ BeginStatus ViewpointGenerator::begin(const map::SemanticMap& map, const Eigen::
   voxel_n_ = face_n_ = pair_n_ = kept_n_ = position_n_ = shot_n_ = shot_member_n_ = shot_voxel_n_ = observe_n_ = 0;
   observed_ = observed;
   observe_chosen_n_ = 0;
+  off_centre_n_ = 0;
   vehicle_enu_m_ = vehicle_enu_m.allFinite() ? vehicle_enu_m : Eigen::Vector3d::Zero();
   std::fill(position_slots_.begin(), position_slots_.end(), -1);
   counters_ = CandidateCounters{};
@@ -246,16 +250,18 @@ GeneratorPhase ViewpointGenerator::step(exec::Budget& budget) {
   return phase_;
 }
 
-std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_coverage) {
+std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_coverage, bool half_lattice) {
   const int a = faceAxis(face.face), s = faceSign(face.face);
   const int b = (a + 1) % 3, c = (a + 2) % 3;
   const Eigen::Vector3d centre = faceCentre(face, res_m_);
   const double near = plan_view_.min_m * std::cos(plan_view_.cone_rad), far = plan_view_.max_m;
   const double lateral = plan_view_.max_m * std::sin(plan_view_.cone_rad);
-  // Voxel centres (i + 0.5) r inside [lo, hi] on one axis.
+  // Lattice points (h / div + 0.5) r inside [lo, hi] on one axis: div 1 the voxel centres, div 2
+  // the half-voxel lattice (odd h: half a voxel above the centre of voxel floor(h / 2)).
+  const std::int64_t div = half_lattice ? 2 : 1;
   auto range = [&](double lo, double hi, std::int64_t& i0, std::int64_t& i1) {
-    i0 = static_cast<std::int64_t>(std::ceil(lo / res_m_ - 0.5));
-    i1 = static_cast<std::int64_t>(std::floor(hi / res_m_ - 0.5));
+    i0 = static_cast<std::int64_t>(std::ceil(static_cast<double>(div) * (lo / res_m_ - 0.5)));
+    i1 = static_cast<std::int64_t>(std::floor(static_cast<double>(div) * (hi / res_m_ - 0.5)));
   };
   std::int64_t a0, a1, b0, b1, c0, c1;
   if (s > 0) range(centre[a] + near, centre[a] + far, a0, a1);
@@ -265,26 +271,34 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
   std::size_t n = 0;
   const std::int64_t count_a = a1 - a0 + 1;
   for (std::int64_t t = 0; t < count_a; ++t) {
-    const std::int64_t ia = s > 0 ? a0 + t : a1 - t;  // nearest the face first
-    for (std::int64_t ib = b0; ib <= b1; ++ib) {
-      for (std::int64_t ic = c0; ic <= c1; ++ic) {
+    const std::int64_t ha = s > 0 ? a0 + t : a1 - t;  // nearest the face first
+    for (std::int64_t hb = b0; hb <= b1; ++hb) {
+      for (std::int64_t hc = c0; hc <= c1; ++hc) {
+        std::int64_t h[3];
+        h[a] = ha;
+        h[b] = hb;
+        h[c] = hc;
         std::int64_t idx[3];
-        idx[a] = ia;
-        idx[b] = ib;
-        idx[c] = ic;
-        const map::VoxelIndex v{static_cast<std::int32_t>(idx[0]), static_cast<std::int32_t>(idx[1]), static_cast<std::int32_t>(idx[2])};
+        std::uint8_t half = 0;
+        for (int k = 0; k < 3; ++k) {
+          // Floor division (h may be negative); the remainder is the half step.
+          idx[k] = h[k] >= 0 ? h[k] / div : -((-h[k] + div - 1) / div);
+          if (h[k] - idx[k] * div != 0) half = static_cast<std::uint8_t>(half | (1u << k));
+        }
+        if (half_lattice && half == 0) continue;  // a voxel centre: the first pass had it
         ++counters_.cells;
         charge(1);
         if (idx[0] < map::kMinIndex || idx[0] > map::kMaxIndex || idx[1] < map::kMinIndex || idx[1] > map::kMaxIndex ||
             idx[2] < map::kMinIndex || idx[2] > map::kMaxIndex) {
           continue;
         }
-        const Eigen::Vector3d q = map::centerOf(v, res_m_);
+        const map::VoxelIndex v{static_cast<std::int32_t>(idx[0]), static_cast<std::int32_t>(idx[1]), static_cast<std::int32_t>(idx[2])};
+        const Eigen::Vector3d q = positionOf(v, half, res_m_);
         const CameraPose pose = aimCamera(config_.camera, q, centre);
         const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q, pose.axis_enu);
         if (!chk.inspected() || !withinPositionMargin(chk)) continue;
         ++counters_.cells_geometric;
-        const PositionKey key = positionKey(v);
+        const PositionKey key = positionKey(v, half);
         if (for_coverage) {
           const std::int32_t p = lookupPosition(key);
           if (p < 0 || !positions_[static_cast<std::size_t>(p)].kept) continue;
@@ -298,6 +312,7 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
         }
         Cell& cell = cells_[n++];
         cell.index = v;
+        cell.key = key;
         cell.q_m = q;
         cell.pose = pose;
         cell.check = chk;
@@ -325,24 +340,41 @@ void ViewpointGenerator::candidatesForFace(std::size_t fi) {
   FaceCandidates& fc = faces_[fi];
   fc.pair_begin = static_cast<std::int32_t>(kept_n_);
   fc.pair_count = 0;
-  const std::size_t n = enumerateCells(fc.ref, false);
-  fc.cells = static_cast<std::int32_t>(n);
-  if (n == 0) return;
+  fc.cells = 0;
+  const bool squeezed = candidatesOnLattice(fi, false);
+  // Only where the centres fail for want of a place between mapped surfaces: unmapped space in
+  // front of a face is no better on a finer lattice (it waits for the LiDAR).
+  if (fc.pair_count != 0 || !config_.half_voxel_fallback) return;
+  if (!squeezed) {
+    ++counters_.half_voxel_skipped;
+    return;
+  }
+  ++counters_.half_voxel_faces;
+  candidatesOnLattice(fi, true);
+  counters_.half_voxel_kept += static_cast<std::uint64_t>(fc.pair_count);
+}
+
+bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, bool half_lattice) {
+  FaceCandidates& fc = faces_[fi];
+  const std::size_t n = enumerateCells(fc.ref, false, half_lattice);
+  fc.cells += static_cast<std::int32_t>(n);
+  if (n == 0) return true;
+  bool squeezed = false;
   const Eigen::Vector3d centre = faceCentre(fc.ref, res_m_);
   const Eigen::Vector3d ideal = centre + faceNormal(fc.ref.face) * (0.5 * (config_.view.min_m + config_.view.max_m));
 
   // Verification of one cell (clearance, then occlusion); the position enters the table.
   auto verify = [&](Cell& cell) -> std::int32_t {
     ++counters_.verified;
-    const PositionKey key = positionKey(cell.index);
-    std::int32_t p = lookupPosition(key);
-    if (p < 0) p = insertPosition(cell.index, key);
+    std::int32_t p = lookupPosition(cell.key);
+    if (p < 0) p = insertPosition(cell.index, cell.key);
     if (p < 0) {
       ++counters_.positions_overflow;
       return -1;
     }
     if (!clearanceOk(p)) {
       ++counters_.clearance_failed;
+      squeezed = squeezed || positions_[static_cast<std::size_t>(p)].clearance == kClearanceSqueezed;
       return -1;
     }
     if (!lineOfSight(fc.ref, cell.q_m)) {
@@ -365,7 +397,9 @@ void ViewpointGenerator::candidatesForFace(std::size_t fi) {
     pr.pose = cell.pose;
     pr.distance_m = static_cast<float>(cell.check.distance_m);
     pr.cone_angle_rad = static_cast<float>(cell.check.cone_angle_rad);
-    positions_[static_cast<std::size_t>(p)].kept = true;
+    CandidatePosition& pos = positions_[static_cast<std::size_t>(p)];
+    if (!pos.kept && pos.half_steps != 0 && off_centre_n_ < off_centre_kept_.size()) off_centre_kept_[off_centre_n_++] = p;
+    pos.kept = true;
     ++fc.pair_count;
     ++counters_.kept;
     for (std::size_t i = 0; i < n; ++i) {
@@ -391,10 +425,10 @@ void ViewpointGenerator::candidatesForFace(std::size_t fi) {
       cells_[ci].state = 1;
       continue;
     }
-    if (!pick(ci, p)) return;
+    if (!pick(ci, p)) return false;
     have_first = true;
   }
-  if (!have_first) return;
+  if (!have_first) return squeezed;
   // Farthest-point sampling over the rest, with a lazy max-heap: keys only go stale downwards
   // (mind2 only shrinks), so a popped entry whose key equals its cell's mind2 is the true maximum.
   heap_.clear();
@@ -419,37 +453,59 @@ void ViewpointGenerator::candidatesForFace(std::size_t fi) {
       cell.state = 1;
       continue;
     }
-    if (!pick(static_cast<std::size_t>(top.cell), p)) return;
+    if (!pick(static_cast<std::size_t>(top.cell), p)) return false;
   }
+  return false;
 }
 
 void ViewpointGenerator::coverageForVoxel(std::size_t vi) {
   const VoxelCandidates& v = voxels_[vi];
   for (std::int32_t f = v.face_begin; f < v.face_begin + v.face_count; ++f) {
     const FaceCandidates& fc = faces_[static_cast<std::size_t>(f)];
-    const std::size_t n = enumerateCells(fc.ref, true);
+    const std::size_t n = enumerateCells(fc.ref, true, false);
     for (std::size_t i = 0; i < n; ++i) {
       const Cell& cell = cells_[i];
-      const std::int32_t p = lookupPosition(positionKey(cell.index));
-      bool already = false;
-      for (std::int32_t k = fc.pair_begin; k < fc.pair_begin + fc.pair_count && !already; ++k) {
-        already = pairs_[static_cast<std::size_t>(k)].position == p;
-      }
-      if (already) continue;
-      if (!lineOfSight(fc.ref, cell.q_m)) continue;
-      if (pair_n_ >= pairs_.size()) {
-        ++counters_.cover_pairs_overflow;
-        continue;
-      }
-      ViewPair& pr = pairs_[pair_n_++];
-      pr.position = p;
-      pr.face = f;
-      pr.pose = cell.pose;
-      pr.distance_m = static_cast<float>(cell.check.distance_m);
-      pr.cone_angle_rad = static_cast<float>(cell.check.cone_angle_rad);
-      ++counters_.cover_pairs;
+      addCoverPair(lookupPosition(cell.key), f, cell.pose, cell.check);
     }
+    coverageOffCentre(f);
   }
+}
+
+void ViewpointGenerator::coverageOffCentre(std::int32_t f) {
+  // The kept off-centre positions are few (faces that had no centre): each is tried directly.
+  const FaceRef& ref = faces_[static_cast<std::size_t>(f)].ref;
+  const Eigen::Vector3d centre = faceCentre(ref, res_m_);
+  for (std::size_t k = 0; k < off_centre_n_; ++k) {
+    const std::int32_t p = off_centre_kept_[k];
+    const Eigen::Vector3d q = positionEnuM(p);
+    charge(1);
+    if ((q - centre).squaredNorm() > plan_view_.max_m * plan_view_.max_m) continue;
+    const CameraPose pose = aimCamera(config_.camera, q, centre);
+    const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, ref, q, pose.axis_enu);
+    if (!chk.inspected() || !withinPositionMargin(chk)) continue;
+    addCoverPair(p, f, pose, chk);
+  }
+}
+
+// A coverage pair (position p inspects face f), unless it is one of the face's kept candidates or
+// the line of sight is blocked (a full pair table counts it as overflow).
+void ViewpointGenerator::addCoverPair(std::int32_t p, std::int32_t f, const CameraPose& pose, const ViewCheck& chk) {
+  const FaceCandidates& fc = faces_[static_cast<std::size_t>(f)];
+  for (std::int32_t k = fc.pair_begin; k < fc.pair_begin + fc.pair_count; ++k) {
+    if (pairs_[static_cast<std::size_t>(k)].position == p) return;
+  }
+  if (!lineOfSight(fc.ref, positionEnuM(p))) return;
+  if (pair_n_ >= pairs_.size()) {
+    ++counters_.cover_pairs_overflow;
+    return;
+  }
+  ViewPair& pr = pairs_[pair_n_++];
+  pr.position = p;
+  pr.face = f;
+  pr.pose = pose;
+  pr.distance_m = static_cast<float>(chk.distance_m);
+  pr.cone_angle_rad = static_cast<float>(chk.cone_angle_rad);
+  ++counters_.cover_pairs;
 }
 
 bool ViewpointGenerator::prepareShots() {
@@ -775,6 +831,7 @@ std::int32_t ViewpointGenerator::insertPosition(map::VoxelIndex index, PositionK
   pos = CandidatePosition{};
   pos.index = index;
   pos.key = key;
+  pos.half_steps = halfStepsOfKey(key);
   return p;
 }
 
@@ -782,7 +839,7 @@ std::size_t ViewpointGenerator::memoryBytes() const {
   auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return bytes(infra_) + bytes(voxels_) + bytes(faces_) + bytes(pairs_) + bytes(positions_) + bytes(position_slots_) + bytes(shots_) +
          bytes(shot_members_) + bytes(shot_voxels_) + bytes(voxel_shots_) + bytes(home_shot_) + bytes(cells_) + bytes(heap_) +
-         bytes(pos_pair_start_) + bytes(pos_pairs_) + bytes(assigned_) + bytes(stamp_);
+         bytes(pos_pair_start_) + bytes(pos_pairs_) + bytes(assigned_) + bytes(stamp_) + bytes(off_centre_kept_);
 }
 
 std::optional<std::int32_t> ViewpointGenerator::findPosition(PositionKey key) const {
@@ -793,11 +850,24 @@ std::optional<std::int32_t> ViewpointGenerator::findPosition(PositionKey key) co
 
 bool ViewpointGenerator::clearanceOk(std::int32_t position) {
   CandidatePosition& pos = positions_[static_cast<std::size_t>(position)];
-  if (pos.clearance == 0) {
+  if (pos.clearance == kClearanceUntested) {
     charge(clearance_cost_);
-    pos.clearance = map_->isKnownFree(map::centerOf(pos.index, res_m_), config_.clearance_m) ? 1 : 2;
+    const Eigen::Vector3d q = positionEnuM(position);
+    if (map_->isKnownFree(q, config_.clearance_m)) {
+      pos.clearance = kClearanceFree;
+    } else {
+      // Why not: unmapped space in the ball (the first unknown voxel ends the walk), or only
+      // mapped surfaces (a squeeze, which the half-voxel fallback may get around).
+      bool unknown = false;
+      const bool inside = map::forEachVoxelInBall(q, config_.clearance_m, res_m_, [&](map::VoxelIndex v) {
+        charge(1);
+        unknown = map_->label(v) == map::Label::kUnknown;
+        return !unknown;
+      });
+      pos.clearance = unknown || !inside ? kClearanceUnknown : kClearanceSqueezed;
+    }
   }
-  return pos.clearance == 1;
+  return pos.clearance == kClearanceFree;
 }
 
 bool ViewpointGenerator::lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m) {

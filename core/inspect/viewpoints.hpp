@@ -12,6 +12,9 @@
 // each next the one farthest from those kept; ties go to the first in the fixed enumeration order
 // (normal distance, then the two lateral axes ascending). Only the picked ones are verified (lazy
 // verification gives exactly FPS over the valid set), so occlusion tests stay near cap per face.
+// A face with no valid voxel centre tries the other points of the half-voxel lattice the same way
+// (half_voxel_fallback): a face seen only from a thin shell, between an arch and its deck, often
+// has valid positions only off the centres.
 //
 // Covering: after all voxels, a second pass finds for every kept position every other (voxel, face)
 // it inspects; the pairs of a position are grouped into shots (one picture each: a pose and the
@@ -37,12 +40,24 @@
 
 namespace gatsbi::inspect {
 
-// A viewpoint position is a free voxel centre; its key is the voxel index packed into 48 bits.
+// A viewpoint position is a free voxel centre, or a point of the half-voxel lattice (the centre
+// moved by half a voxel along some axes: a face centre, an edge midpoint or a corner of the grid).
+// Its key is the voxel index packed into 48 bits and the half steps in bits 48..50 (bit 48 + a: half
+// a voxel toward +a), so a voxel centre's key is its voxel's.
 using PositionKey = std::uint64_t;
-inline PositionKey positionKey(map::VoxelIndex v) {
-  return (static_cast<PositionKey>(static_cast<std::uint16_t>(v.i + map::kKeyOffset)) << 32) |
+inline PositionKey positionKey(map::VoxelIndex v, std::uint8_t half_steps = 0) {
+  return (static_cast<PositionKey>(half_steps & 7u) << 48) |
+         (static_cast<PositionKey>(static_cast<std::uint16_t>(v.i + map::kKeyOffset)) << 32) |
          (static_cast<PositionKey>(static_cast<std::uint16_t>(v.j + map::kKeyOffset)) << 16) |
          static_cast<PositionKey>(static_cast<std::uint16_t>(v.k + map::kKeyOffset));
+}
+inline std::uint8_t halfStepsOfKey(PositionKey key) { return static_cast<std::uint8_t>((key >> 48) & 7u); }
+// The position: the voxel's centre moved half a voxel along each axis whose bit is set.
+inline Eigen::Vector3d positionOf(map::VoxelIndex v, std::uint8_t half_steps, double resolution_m) {
+  Eigen::Vector3d q = map::centerOf(v, resolution_m);
+  for (int a = 0; a < 3; ++a)
+    if (half_steps & (1u << a)) q[a] += 0.5 * resolution_m;
+  return q;
 }
 inline map::VoxelIndex voxelOfKey(PositionKey key) {
   return {static_cast<std::int32_t>((key >> 32) & 0xFFFF) - map::kKeyOffset, static_cast<std::int32_t>((key >> 16) & 0xFFFF) - map::kKeyOffset,
@@ -89,6 +104,10 @@ struct CandidateConfig {
   CameraModel camera;
   double clearance_m = 1.1;       // vehicle.radius_m + vehicle.safety_margin_m
   std::int32_t max_per_face = 32; // planner.max_viewpoints_per_face
+  // A face no voxel centre can inspect tries the half-voxel lattice (8 times the points) before it
+  // counts as uninspectable: a face seen only from a thin shell (between an arch and its deck, a
+  // deck and a roof) often has its only valid positions off the centres.
+  bool half_voxel_fallback = true;  // planner.half_voxel_viewpoints
   // Planning margin: candidates satisfy the rule shrunk by these (and so the exact rule too).
   double margin_distance_m = 0.1;
   double margin_cone_rad = degToRad(2.0);
@@ -140,10 +159,15 @@ struct ViewPair {
   float cone_angle_rad = 0.0f;
 };
 
+// CandidatePosition::clearance: not tested yet; known free with clearance; not, with unmapped
+// space in the ball (or the ball leaves the map); not, only mapped surfaces in the ball (a squeeze).
+inline constexpr std::uint8_t kClearanceUntested = 0, kClearanceFree = 1, kClearanceUnknown = 2, kClearanceSqueezed = 3;
+
 struct CandidatePosition {
   map::VoxelIndex index;
   PositionKey key = 0;
-  std::uint8_t clearance = 0;  // 0 not tested, 1 known free with clearance, 2 not
+  std::uint8_t half_steps = 0;  // off the voxel centre (positionOf); from the key
+  std::uint8_t clearance = 0;  // kClearance*: known free with clearance, or why not
   bool kept = false;           // kept by at least one face
   std::int32_t shot_begin = 0;
   std::int32_t shot_count = 0;
@@ -190,6 +214,9 @@ struct CandidateCounters {
   std::uint64_t clearance_failed = 0;
   std::uint64_t occluded = 0;
   std::uint64_t kept = 0;
+  std::uint64_t half_voxel_faces = 0;   // faces that fell back to the half-voxel lattice
+  std::uint64_t half_voxel_kept = 0;    // candidates kept from it
+  std::uint64_t half_voxel_skipped = 0; // faces with no centre left to the LiDAR (unmapped space in front)
   std::uint64_t uninspectable_voxels = 0;
   std::uint64_t cover_pairs = 0;
   std::uint64_t shots = 0;
@@ -237,7 +264,10 @@ class ViewpointGenerator {
   std::span<const std::int32_t> shotsOfVoxel(const VoxelCandidates& v) const { return {voxel_shots_.data() + v.shot_begin, static_cast<std::size_t>(v.shot_count)}; }
   // A shot containing kept pair p (-1 before the shots phase or if none was stored).
   std::int32_t homeShot(std::int32_t pair) const { return pair >= 0 && static_cast<std::size_t>(pair) < kept_n_ ? home_shot_[static_cast<std::size_t>(pair)] : -1; }
-  Eigen::Vector3d positionEnuM(std::int32_t position) const { return map::centerOf(positions_[static_cast<std::size_t>(position)].index, res_m_); }
+  Eigen::Vector3d positionEnuM(std::int32_t position) const {
+    const CandidatePosition& pos = positions_[static_cast<std::size_t>(position)];
+    return positionOf(pos.index, pos.half_steps, res_m_);
+  }
   std::optional<std::int32_t> findPosition(PositionKey key) const;
   const CandidateCounters& counters() const { return counters_; }
   // Heap taken at construction (all of it; nothing is allocated later).
@@ -248,6 +278,7 @@ class ViewpointGenerator {
  private:
   struct Cell {
     map::VoxelIndex index;
+    PositionKey key = 0;
     Eigen::Vector3d q_m;
     CameraPose pose;
     ViewCheck check;
@@ -259,9 +290,17 @@ class ViewpointGenerator {
     std::int32_t cell;
   };
 
-  std::size_t enumerateCells(const FaceRef& face, bool for_coverage);
+  // Cells of the face's cone/band box that pass the geometry: voxel centres, or (half_lattice) the
+  // half-voxel lattice's other points.
+  std::size_t enumerateCells(const FaceRef& face, bool for_coverage, bool half_lattice);
+  // Kept off-centre positions that inspect face f (the coverage pass's half-lattice part).
+  void coverageOffCentre(std::int32_t f);
+  void addCoverPair(std::int32_t position, std::int32_t face, const CameraPose& pose, const ViewCheck& chk);
   void candidatesForVoxel(std::size_t v);
   void candidatesForFace(std::size_t f);
+  // One lattice's selection for face f; true when it kept nothing and a finer lattice may help (no
+  // cell passed the geometry, or one failed the clearance only on mapped surfaces).
+  bool candidatesOnLattice(std::size_t f, bool half_lattice);
   void coverageForVoxel(std::size_t v);
   bool prepareShots();
   void shotsForPosition(std::size_t p);
@@ -325,6 +364,8 @@ class ViewpointGenerator {
   std::vector<std::int32_t> group_;           // pairs of one position
   std::vector<std::uint8_t> assigned_;
   std::vector<std::int32_t> stamp_;           // per voxel, for distinct voxel lists
+  std::vector<std::int32_t> off_centre_kept_;  // kept positions off the voxel centres
+  std::size_t off_centre_n_ = 0;
   struct ObservePair {
     std::int32_t position;
     std::int32_t voxel;

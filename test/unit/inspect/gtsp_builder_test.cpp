@@ -35,7 +35,8 @@ class Reductions : public ::testing::Test {
     std::set<std::int32_t> voxels;
     for (std::size_t i = 0; i < n; ++i) {
       EXPECT_GT(vps[i].pairs.size(), 0u);
-      EXPECT_EQ(vps[i].position_key, positionKey(*map_->indexAt(vps[i].position_enu_m)));
+      // The key names the position: its voxel and half steps give the point back.
+      EXPECT_TRUE(positionOf(voxelOfKey(vps[i].position_key), halfStepsOfKey(vps[i].position_key), 1.0).isApprox(vps[i].position_enu_m));
       for (std::int32_t p : vps[i].pairs) {
         const FaceCandidates& f = gen_->faces()[static_cast<std::size_t>(gen_->pairs()[static_cast<std::size_t>(p)].face)];
         EXPECT_TRUE(checkFaceView(cfg_.view, 1.0, f.ref, vps[i].position_enu_m, vps[i].pose.axis_enu, occ).inspected());

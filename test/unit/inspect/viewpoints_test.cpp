@@ -40,7 +40,7 @@ TEST_P(Candidates, EveryCandidateSatisfiesTheRuleClearanceAndCap) {
       EXPECT_EQ(m.label(pos.index), map::Label::kFree);
       EXPECT_TRUE(m.isKnownFree(q, cfg.clearance_m));
       EXPECT_TRUE(pos.kept);
-      EXPECT_EQ(pos.key, positionKey(pos.index));
+      EXPECT_EQ(pos.key, positionKey(pos.index, pos.half_steps));
       EXPECT_EQ(voxelOfKey(pos.key), pos.index);
       EXPECT_TRUE(seen.insert(pos.key).second) << "a position twice for one face";
       // The exact rule, from the pose rebuilt from the stored yaw and pitch.
@@ -232,6 +232,97 @@ TEST(CandidatesSpecial, ForwardCameraSeesTheWallsFrontNotItsTop) {
   }
   EXPECT_GT(front, 0u);
   EXPECT_EQ(top, 0u);
+}
+
+TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLattice) {
+  // A band of 2.1-2.4 m (no margins): in front of a wall face the voxel centres sit 1.5 and 2.5 m
+  // out along the normal and a whole voxel aside, so none is in the band and the cone. The point
+  // 2.0 m out and half a voxel aside in both lateral axes (a corner of the grid) is: 2.12 m, 19.5 deg.
+  const map::SemanticMap& m = sharedWallMap(1.0);
+  CandidateConfig cfg = wallConfig(1.0, 4);
+  cfg.view = ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
+  cfg.margin_distance_m = cfg.margin_cone_rad = cfg.margin_fov_rad = 0.0;
+  cfg.half_voxel_fallback = false;
+  ViewpointGenerator centres(cfg);
+  runToDone(centres, m);
+  cfg.half_voxel_fallback = true;
+  ViewpointGenerator half(cfg);
+  runToDone(half, m);
+  ASSERT_EQ(centres.faces().size(), half.faces().size());
+  const MapOccupancy occ(m);
+  std::size_t rescued = 0, front_faces = 0;
+  for (std::size_t f = 0; f < half.faces().size(); ++f) {
+    const FaceCandidates& fc = centres.faces()[f];
+    const FaceCandidates& fh = half.faces()[f];
+    if (fh.ref.face == map::Face::kNegX) ++front_faces;
+    if (fc.pair_count > 0) {
+      // A face with a centre keeps exactly the centres' candidates.
+      ASSERT_EQ(fh.pair_count, fc.pair_count);
+      for (std::int32_t k = 0; k < fh.pair_count; ++k)
+        EXPECT_EQ(half.positions()[static_cast<std::size_t>(half.pairs()[static_cast<std::size_t>(fh.pair_begin + k)].position)].key,
+                  centres.positions()[static_cast<std::size_t>(centres.pairs()[static_cast<std::size_t>(fc.pair_begin + k)].position)].key);
+      continue;
+    }
+    if (fh.pair_count > 0) ++rescued;
+    for (std::int32_t k = fh.pair_begin; k < fh.pair_begin + fh.pair_count; ++k) {
+      const ViewPair& p = half.pairs()[static_cast<std::size_t>(k)];
+      const CandidatePosition& pos = half.positions()[static_cast<std::size_t>(p.position)];
+      const Eigen::Vector3d q = half.positionEnuM(p.position);
+      EXPECT_NE(pos.half_steps, 0) << "a voxel centre the first pass did not find";
+      EXPECT_EQ(halfStepsOfKey(pos.key), pos.half_steps);
+      EXPECT_EQ(voxelOfKey(pos.key), pos.index);
+      EXPECT_TRUE(q.isApprox(positionOf(pos.index, pos.half_steps, 1.0)));
+      EXPECT_TRUE(m.isKnownFree(q, cfg.clearance_m));
+      EXPECT_EQ(checkFaceView(cfg.view, 1.0, fh.ref, q, opticalAxis(p.pose.yaw_enu_rad, p.pose.pitch_rad), occ).verdict, ViewVerdict::kInspected);
+    }
+  }
+  ASSERT_GT(front_faces, 10u);
+  EXPECT_GT(rescued, front_faces / 2) << "the wall's front faces have a grid corner in the band";
+  EXPECT_GT(half.counters().half_voxel_kept, 0u);
+  EXPECT_EQ(half.counters().half_voxel_faces, static_cast<std::uint64_t>(std::count_if(
+                                                  centres.faces().begin(), centres.faces().end(), [](const FaceCandidates& f) { return f.pair_count == 0; })));
+  EXPECT_LT(half.uninspectableCount(), centres.uninspectableCount());
+  EXPECT_EQ(centres.counters().half_voxel_faces, 0u);
+  // The coverage pass finds the other faces an off-centre position inspects: shots hold several.
+  std::size_t off_centre_multi = 0;
+  for (const Shot& s : half.shots()) {
+    if (half.positions()[static_cast<std::size_t>(s.position)].half_steps == 0) continue;
+    for (std::int32_t pi : half.shotMembers(s)) {
+      const ViewPair& p = half.pairs()[static_cast<std::size_t>(pi)];
+      EXPECT_TRUE(checkFaceView(cfg.view, 1.0, half.faces()[static_cast<std::size_t>(p.face)].ref, half.positionEnuM(s.position), s.pose.axis_enu, occ).inspected());
+    }
+    off_centre_multi += s.member_count > 1;
+  }
+  EXPECT_GT(off_centre_multi, 0u);
+}
+
+TEST(CandidatesSpecial, FacesInFrontOfUnmappedSpaceDoNotFallBack) {
+  // One sparse scan: the wall's faces are exposed (a ray reached the voxel in front) but much of the
+  // space in front is unmapped. A finer lattice cannot help there, so the fallback stays off for
+  // those faces: it runs only where a centre failed on mapped surfaces alone, or none passed the
+  // geometry.
+  map::MapConfig mc;
+  mc.resolution_m = 1.0;
+  mc.max_range_m = 40.0;
+  mc.memory_mib = 64.0;
+  map::SemanticMap m(mc);
+  const std::vector<map::test::SceneBox> scene = {{{8.1, -2.9, 1.1}, {8.9, 2.9, 4.9}, true}};
+  std::mt19937 rng(3);
+  m.integrateScan(map::test::randomScan(scene, false, {3.0, 0.2, 3.1}, 1500, 12.0, rng).input());
+  CandidateConfig cfg = wallConfig(1.0, 4);
+  ViewpointGenerator g(cfg);
+  runToDone(g, m);
+  std::size_t empty = 0;
+  for (const FaceCandidates& f : g.faces()) empty += f.pair_count == 0;
+  ASSERT_GT(empty, 5u);
+  // Every face left without a centre either fell back or was skipped for unmapped space.
+  EXPECT_EQ(g.counters().half_voxel_faces + g.counters().half_voxel_skipped, empty);
+  EXPECT_GT(g.counters().half_voxel_skipped, 0u);
+  // The same faces on the densely mapped wall: none is skipped.
+  ViewpointGenerator dense(cfg);
+  runToDone(dense, sharedWallMap(1.0));
+  EXPECT_GT(dense.counters().half_voxel_faces, 0u);
+  EXPECT_LT(dense.counters().half_voxel_skipped, g.counters().half_voxel_skipped);
 }
 
 TEST(CandidatesSpecial, CapacitiesOverflowAreCountedAndBadSetupRefused) {
