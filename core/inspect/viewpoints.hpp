@@ -108,10 +108,12 @@ struct CandidateConfig {
   // counts as uninspectable: a face seen only from a thin shell (between an arch and its deck, a
   // deck and a roof) often has its only valid positions off the centres.
   bool half_voxel_fallback = true;  // planner.half_voxel_viewpoints
-  // Planning margin: candidates satisfy the rule shrunk by these (and so the exact rule too).
-  double margin_distance_m = 0.1;
-  double margin_cone_rad = degToRad(2.0);
-  double margin_fov_rad = degToRad(2.0);
+  // Planning margin: candidates satisfy the rule shrunk by these (and so the exact rule too). The
+  // flown position's error is margin_position_m's; these cover what is left, the pose estimate
+  // against the truth (in the SITL: at most 0.014 m and 0.27 deg) and rounding.
+  double margin_distance_m = 0.02;
+  double margin_cone_rad = degToRad(0.5);
+  double margin_fov_rad = degToRad(0.5);
   // How far off its viewpoint the camera may be when the picture is taken (the executive's capture
   // tolerance): the band shrinks by it and the cone and FOV by asin(margin / distance) more, so a
   // picture from anywhere in that ball still passes the exact rule.
