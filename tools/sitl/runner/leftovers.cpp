@@ -13,18 +13,19 @@ map::VoxelIndex toMap(const VoxelKey& v) { return {v.i, v.j, v.k}; }
 // Stages a face can reach, in order; a voxel keeps the furthest of its faces.
 enum Stage : int { kFaceNotFree = 0, kWitnessOccupied, kWitnessUnknown, kSightBlocked, kGridOnlyOff, kMapOk };
 
-// Some voxel centre within the band of face f passes the rule in the truth, camera aimed at the
-// face centre, with the clearance (the viewpoint generator only offers voxel centres).
-bool voxelCentreWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m) {
+// Some position the viewpoint generator can offer (a voxel centre, or a point of the half-voxel
+// lattice, its fallback) within the band of face f passes the rule in the truth, camera aimed at the
+// face centre, with the clearance.
+bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m) {
   const double r = truth.resolution_m();
+  const double h = 0.5 * r;
   const Vec3 c = truth.faceCentre(f);
-  const int reach = static_cast<int>(std::ceil(view.max_m / r)) + 1;
-  const VoxelKey base = truth.keyOf(c);
+  const int reach = 2 * (static_cast<int>(std::ceil(view.max_m / r)) + 1);
+  const Vec3 base = truth.centreOf(truth.keyOf(c));
   for (int dk = -reach; dk <= reach; ++dk)
     for (int dj = -reach; dj <= reach; ++dj)
       for (int di = -reach; di <= reach; ++di) {
-        const VoxelKey q{base.i + di, base.j + dj, base.k + dk};
-        const Vec3 p = truth.centreOf(q);
+        const Vec3 p = base + h * Vec3(di, dj, dk);
         const double d = (p - c).norm();
         if (d < view.min_m || d > view.max_m) continue;
         if (!faceInspectedBy(truth, f, p, (c - p) / d, view)) continue;
@@ -47,7 +48,7 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
   if (occupied > 0) return kWitnessOccupied;
   if (unknown > 0) return kWitnessUnknown;
   if (!onboard.lineOfSight(witness, truth.faceCentre(f), toMap(f.voxel))) return kSightBlocked;
-  if (!voxelCentreWitness(truth, f, view, clearance_m)) return kGridOnlyOff;
+  if (!latticeWitness(truth, f, view, clearance_m)) return kGridOnlyOff;
   return kMapOk;
 }
 

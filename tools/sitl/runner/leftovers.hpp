@@ -10,9 +10,10 @@
 //                   the vehicle's clearance ball at the witness holds a voxel the onboard map calls
 //                   occupied (blocked more than the truth) or does not know;
 //   sight_blocked   the onboard map blocks the line of sight from the witness to the face centre;
-//   grid_only_off   the witness passes everything in the onboard map, but no voxel-centre position
-//                   (the generator's candidates) passes the rule in the truth itself;
-//   map_ok          a voxel-centre position passes in the truth and the witness in the onboard map:
+//   grid_only_off   the witness passes everything in the onboard map, but no position the generator
+//                   offers (voxel centres, and the half-voxel lattice it falls back to) passes the
+//                   rule in the truth itself;
+//   map_ok          such a position passes in the truth and the witness in the onboard map:
 //                   the planner could have planned it (given up, blacklisted, or out of time).
 #include <cstdint>
 #include <span>
