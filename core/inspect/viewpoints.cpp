@@ -302,7 +302,8 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
         if (for_coverage) {
           const std::int32_t p = lookupPosition(key);
           if (p < 0 || !positions_[static_cast<std::size_t>(p)].kept) continue;
-        } else if (blacklist_ != nullptr && blacklist_->contains(key)) {
+        } else if (blacklist_ != nullptr &&
+                   (blacklist_->contains(key) || (half != 0 && (blacklist_->contains(positionKey(v)) || blacklist_->contains(halfLatticeBlockKey(key)))))) {
           ++counters_.blacklisted;
           continue;
         }

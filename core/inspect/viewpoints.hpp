@@ -52,6 +52,9 @@ inline PositionKey positionKey(map::VoxelIndex v, std::uint8_t half_steps = 0) {
          static_cast<PositionKey>(static_cast<std::uint16_t>(v.k + map::kKeyOffset));
 }
 inline std::uint8_t halfStepsOfKey(PositionKey key) { return static_cast<std::uint8_t>((key >> 48) & 7u); }
+// A blacklist entry for all seven half-lattice points of a voxel (bit 51): one of them proven
+// unreachable, its neighbours half a voxel away in the same tight spot are not tried one by one.
+inline PositionKey halfLatticeBlockKey(PositionKey key) { return (key & ((PositionKey{1} << 48) - 1)) | (PositionKey{1} << 51); }
 // The position: the voxel's centre moved half a voxel along each axis whose bit is set.
 inline Eigen::Vector3d positionOf(map::VoxelIndex v, std::uint8_t half_steps, double resolution_m) {
   Eigen::Vector3d q = map::centerOf(v, resolution_m);
@@ -106,8 +109,9 @@ struct CandidateConfig {
   std::int32_t max_per_face = 32; // planner.max_viewpoints_per_face
   // A face no voxel centre can inspect tries the half-voxel lattice (8 times the points) before it
   // counts as uninspectable: a face seen only from a thin shell (between an arch and its deck, a
-  // deck and a roof) often has its only valid positions off the centres.
-  bool half_voxel_fallback = true;  // planner.half_voxel_viewpoints
+  // deck and a roof) often has its only valid positions off the centres. Off by default: those
+  // positions are in tight spots, and in clutter the legs to them fail (core/inspect/README.md).
+  bool half_voxel_fallback = false;  // planner.half_voxel_viewpoints
   // Planning margin: candidates satisfy the rule shrunk by these (and so the exact rule too). The
   // flown position's error is margin_position_m's; these cover what is left, the pose estimate
   // against the truth (in the SITL: at most 0.014 m and 0.27 deg) and rounding.

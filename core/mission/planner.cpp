@@ -568,6 +568,8 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
   }
   if (blameGoal(s.key)) {
     if (s.key != 0) blacklist_.add(s.key);
+    // An off-centre point sits in a tight spot: its voxel's other half-lattice points go with it.
+    if (s.key != 0 && inspect::halfStepsOfKey(s.key) != 0) blacklist_.add(inspect::halfLatticeBlockKey(s.key));
     ++counters_.blacklisted;
   }
   if (stuck_count_ >= settings_.stuck_failures && planRetreat()) {

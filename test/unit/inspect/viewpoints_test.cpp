@@ -294,6 +294,30 @@ TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLatti
     off_centre_multi += s.member_count > 1;
   }
   EXPECT_GT(off_centre_multi, 0u);
+  // Blacklisting one off-centre point's block key takes its voxel's seven half-lattice points out;
+  // blacklisting a voxel's centre takes them out too.
+  PositionKey off = 0, other = 0;
+  for (const CandidatePosition& pos : half.positions()) {
+    if (!pos.kept || pos.half_steps == 0) continue;
+    if (off == 0) off = pos.key;
+    else if (voxelOfKey(pos.key) != voxelOfKey(off)) other = pos.key;
+  }
+  ASSERT_NE(off, 0u);
+  ASSERT_NE(other, 0u);
+  ViewpointBlacklist bl(16);
+  ASSERT_TRUE(bl.add(halfLatticeBlockKey(off)));
+  ASSERT_TRUE(bl.add(positionKey(voxelOfKey(other))));
+  ViewpointGenerator again(cfg);
+  runToDone(again, m, &bl);
+  EXPECT_GT(again.counters().blacklisted, 0u);
+  std::size_t kept_off = 0;
+  for (const CandidatePosition& pos : again.positions()) {
+    if (!pos.kept || pos.half_steps == 0) continue;
+    ++kept_off;
+    EXPECT_NE(voxelOfKey(pos.key), voxelOfKey(off));
+    EXPECT_NE(voxelOfKey(pos.key), voxelOfKey(other));
+  }
+  EXPECT_GT(kept_off, 0u);
 }
 
 TEST(CandidatesSpecial, FacesInFrontOfUnmappedSpaceDoNotFallBack) {
@@ -310,6 +334,7 @@ TEST(CandidatesSpecial, FacesInFrontOfUnmappedSpaceDoNotFallBack) {
   std::mt19937 rng(3);
   m.integrateScan(map::test::randomScan(scene, false, {3.0, 0.2, 3.1}, 1500, 12.0, rng).input());
   CandidateConfig cfg = wallConfig(1.0, 4);
+  cfg.half_voxel_fallback = true;
   ViewpointGenerator g(cfg);
   runToDone(g, m);
   std::size_t empty = 0;
