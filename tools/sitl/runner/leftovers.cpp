@@ -13,14 +13,15 @@ map::VoxelIndex toMap(const VoxelKey& v) { return {v.i, v.j, v.k}; }
 // Stages a face can reach, in order; a voxel keeps the furthest of its faces.
 enum Stage : int { kFaceNotFree = 0, kWitnessOccupied, kWitnessUnknown, kSightBlocked, kGridOnlyOff, kMapOk };
 
-// Some position the viewpoint generator can offer (a voxel centre, or a point of the half-voxel
-// lattice, its fallback) within the band of face f passes the rule in the truth, camera aimed at the
-// face centre, with the clearance.
-bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m) {
+// Some position the viewpoint generator can offer (a voxel centre, or with half_lattice a point of
+// the half-voxel lattice, its fallback) within the band of face f passes the rule in the truth,
+// camera aimed at the face centre, with the clearance.
+bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, bool half_lattice) {
   const double r = truth.resolution_m();
-  const double h = 0.5 * r;
+  const int div = half_lattice ? 2 : 1;
+  const double h = r / div;
   const Vec3 c = truth.faceCentre(f);
-  const int reach = 2 * (static_cast<int>(std::ceil(view.max_m / r)) + 1);
+  const int reach = div * (static_cast<int>(std::ceil(view.max_m / r)) + 1);
   const Vec3 base = truth.centreOf(truth.keyOf(c));
   for (int dk = -reach; dk <= reach; ++dk)
     for (int dj = -reach; dj <= reach; ++dj)
@@ -35,7 +36,7 @@ bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams
 }
 
 int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, const map::SemanticMap& onboard,
-              const ViewParams& view, double clearance_m) {
+              const ViewParams& view, double clearance_m, bool half_lattice) {
   const map::VoxelIndex across = map::neighbour(toMap(f.voxel), static_cast<int>(f.dir));
   if (onboard.label(across) != map::Label::kFree) return kFaceNotFree;
   int occupied = 0, unknown = 0;
@@ -48,7 +49,7 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
   if (occupied > 0) return kWitnessOccupied;
   if (unknown > 0) return kWitnessUnknown;
   if (!onboard.lineOfSight(witness, truth.faceCentre(f), toMap(f.voxel))) return kSightBlocked;
-  if (!latticeWitness(truth, f, view, clearance_m)) return kGridOnlyOff;
+  if (!latticeWitness(truth, f, view, clearance_m, half_lattice)) return kGridOnlyOff;
   return kMapOk;
 }
 
@@ -57,7 +58,7 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
 LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
                                   std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
                                   std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
-                                  const ViewParams& view, double clearance_m) {
+                                  const ViewParams& view, double clearance_m, bool half_lattice) {
   LeftoverReasons out;
   for (std::size_t f = 0; f < faces.size();) {
     std::size_t end = f;
@@ -68,7 +69,7 @@ LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelF
       int best = -1;
       for (std::size_t g = f; g < end; ++g)
         if (inspectable[g].inspectable)
-          best = std::max(best, faceStage(truth, faces[g], inspectable[g].witness_enu_m, onboard, view, clearance_m));
+          best = std::max(best, faceStage(truth, faces[g], inspectable[g].witness_enu_m, onboard, view, clearance_m, half_lattice));
       switch (best) {
         case kFaceNotFree: ++out.face_not_free; break;
         case kWitnessOccupied: ++out.witness_occupied; break;

@@ -11,8 +11,8 @@
 //                   occupied (blocked more than the truth) or does not know;
 //   sight_blocked   the onboard map blocks the line of sight from the witness to the face centre;
 //   grid_only_off   the witness passes everything in the onboard map, but no position the generator
-//                   offers (voxel centres, and the half-voxel lattice it falls back to) passes the
-//                   rule in the truth itself;
+//                   offers (voxel centres, and with half_lattice the half-voxel lattice it falls
+//                   back to, planner.half_voxel_viewpoints) passes the rule in the truth itself;
 //   map_ok          such a position passes in the truth and the witness in the onboard map:
 //                   the planner could have planned it (given up, blacklisted, or out of time).
 #include <cstdint>
@@ -38,6 +38,6 @@ struct LeftoverReasons {
 LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
                                   std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
                                   std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
-                                  const ViewParams& view, double clearance_m);
+                                  const ViewParams& view, double clearance_m, bool half_lattice);
 
 }  // namespace gatsbi::sitl

@@ -763,7 +763,8 @@ int main(int argc, char** argv) {
     }
   }
   const sitl::LeftoverReasons why_left =
-      sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, clearance_m);
+      sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, clearance_m,
+                              params.planner.half_voxel_viewpoints);
   const std::string sha = fileSha256(log_path);
   const auto& mc = topo.semanticMap().counts();
   const double inspected_pct = counts.inspectable_voxels == 0 ? 0.0 : 100.0 * inspected_voxels / counts.inspectable_voxels;
