@@ -399,7 +399,7 @@ bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, bool half_lattice) 
     pr.distance_m = static_cast<float>(cell.check.distance_m);
     pr.cone_angle_rad = static_cast<float>(cell.check.cone_angle_rad);
     CandidatePosition& pos = positions_[static_cast<std::size_t>(p)];
-    if (!pos.kept && pos.half_steps != 0 && off_centre_n_ < off_centre_kept_.size()) off_centre_kept_[off_centre_n_++] = p;
+    if (!pos.kept && halfStepsOfKey(pos.key) != 0 && off_centre_n_ < off_centre_kept_.size()) off_centre_kept_[off_centre_n_++] = p;
     pos.kept = true;
     ++fc.pair_count;
     ++counters_.kept;
@@ -832,7 +832,6 @@ std::int32_t ViewpointGenerator::insertPosition(map::VoxelIndex index, PositionK
   pos = CandidatePosition{};
   pos.index = index;
   pos.key = key;
-  pos.half_steps = halfStepsOfKey(key);
   return p;
 }
 

@@ -172,7 +172,6 @@ inline constexpr std::uint8_t kClearanceUntested = 0, kClearanceFree = 1, kClear
 struct CandidatePosition {
   map::VoxelIndex index;
   PositionKey key = 0;
-  std::uint8_t half_steps = 0;  // off the voxel centre (positionOf); from the key
   std::uint8_t clearance = 0;  // kClearance*: known free with clearance, or why not
   bool kept = false;           // kept by at least one face
   std::int32_t shot_begin = 0;
@@ -272,7 +271,7 @@ class ViewpointGenerator {
   std::int32_t homeShot(std::int32_t pair) const { return pair >= 0 && static_cast<std::size_t>(pair) < kept_n_ ? home_shot_[static_cast<std::size_t>(pair)] : -1; }
   Eigen::Vector3d positionEnuM(std::int32_t position) const {
     const CandidatePosition& pos = positions_[static_cast<std::size_t>(position)];
-    return positionOf(pos.index, pos.half_steps, res_m_);
+    return positionOf(pos.index, halfStepsOfKey(pos.key), res_m_);
   }
   std::optional<std::int32_t> findPosition(PositionKey key) const;
   const CandidateCounters& counters() const { return counters_; }

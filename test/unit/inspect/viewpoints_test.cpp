@@ -40,7 +40,7 @@ TEST_P(Candidates, EveryCandidateSatisfiesTheRuleClearanceAndCap) {
       EXPECT_EQ(m.label(pos.index), map::Label::kFree);
       EXPECT_TRUE(m.isKnownFree(q, cfg.clearance_m));
       EXPECT_TRUE(pos.kept);
-      EXPECT_EQ(pos.key, positionKey(pos.index, pos.half_steps));
+      EXPECT_EQ(pos.key, positionKey(pos.index, halfStepsOfKey(pos.key)));
       EXPECT_EQ(voxelOfKey(pos.key), pos.index);
       EXPECT_TRUE(seen.insert(pos.key).second) << "a position twice for one face";
       // The exact rule, from the pose rebuilt from the stored yaw and pitch.
@@ -268,10 +268,9 @@ TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLatti
       const ViewPair& p = half.pairs()[static_cast<std::size_t>(k)];
       const CandidatePosition& pos = half.positions()[static_cast<std::size_t>(p.position)];
       const Eigen::Vector3d q = half.positionEnuM(p.position);
-      EXPECT_NE(pos.half_steps, 0) << "a voxel centre the first pass did not find";
-      EXPECT_EQ(halfStepsOfKey(pos.key), pos.half_steps);
+      EXPECT_NE(halfStepsOfKey(pos.key), 0) << "a voxel centre the first pass did not find";
       EXPECT_EQ(voxelOfKey(pos.key), pos.index);
-      EXPECT_TRUE(q.isApprox(positionOf(pos.index, pos.half_steps, 1.0)));
+      EXPECT_TRUE(q.isApprox(positionOf(pos.index, halfStepsOfKey(pos.key), 1.0)));
       EXPECT_TRUE(m.isKnownFree(q, cfg.clearance_m));
       EXPECT_EQ(checkFaceView(cfg.view, 1.0, fh.ref, q, opticalAxis(p.pose.yaw_enu_rad, p.pose.pitch_rad), occ).verdict, ViewVerdict::kInspected);
     }
@@ -286,7 +285,7 @@ TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLatti
   // The coverage pass finds the other faces an off-centre position inspects: shots hold several.
   std::size_t off_centre_multi = 0;
   for (const Shot& s : half.shots()) {
-    if (half.positions()[static_cast<std::size_t>(s.position)].half_steps == 0) continue;
+    if (halfStepsOfKey(half.positions()[static_cast<std::size_t>(s.position)].key) == 0) continue;
     for (std::int32_t pi : half.shotMembers(s)) {
       const ViewPair& p = half.pairs()[static_cast<std::size_t>(pi)];
       EXPECT_TRUE(checkFaceView(cfg.view, 1.0, half.faces()[static_cast<std::size_t>(p.face)].ref, half.positionEnuM(s.position), s.pose.axis_enu, occ).inspected());
@@ -298,7 +297,7 @@ TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLatti
   // blacklisting a voxel's centre takes them out too.
   PositionKey off = 0, other = 0;
   for (const CandidatePosition& pos : half.positions()) {
-    if (!pos.kept || pos.half_steps == 0) continue;
+    if (!pos.kept || halfStepsOfKey(pos.key) == 0) continue;
     if (off == 0) off = pos.key;
     else if (voxelOfKey(pos.key) != voxelOfKey(off)) other = pos.key;
   }
@@ -312,7 +311,7 @@ TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLatti
   EXPECT_GT(again.counters().blacklisted, 0u);
   std::size_t kept_off = 0;
   for (const CandidatePosition& pos : again.positions()) {
-    if (!pos.kept || pos.half_steps == 0) continue;
+    if (!pos.kept || halfStepsOfKey(pos.key) == 0) continue;
     ++kept_off;
     EXPECT_NE(voxelOfKey(pos.key), voxelOfKey(off));
     EXPECT_NE(voxelOfKey(pos.key), voxelOfKey(other));
