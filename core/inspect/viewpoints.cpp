@@ -855,6 +855,8 @@ bool ViewpointGenerator::clearanceOk(std::int32_t position) {
     const Eigen::Vector3d q = positionEnuM(position);
     if (map_->isKnownFree(q, config_.clearance_m)) {
       pos.clearance = kClearanceFree;
+    } else if (!config_.half_voxel_fallback) {
+      pos.clearance = kClearanceBlocked;  // only the fallback asks why
     } else {
       // Why not: unmapped space in the ball (the first unknown voxel ends the walk), or only
       // mapped surfaces (a squeeze, which the half-voxel fallback may get around).

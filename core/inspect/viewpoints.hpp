@@ -167,7 +167,8 @@ struct ViewPair {
 
 // CandidatePosition::clearance: not tested yet; known free with clearance; not, with unmapped
 // space in the ball (or the ball leaves the map); not, only mapped surfaces in the ball (a squeeze).
-inline constexpr std::uint8_t kClearanceUntested = 0, kClearanceFree = 1, kClearanceUnknown = 2, kClearanceSqueezed = 3;
+inline constexpr std::uint8_t kClearanceUntested = 0, kClearanceFree = 1, kClearanceUnknown = 2, kClearanceSqueezed = 3,
+                                 kClearanceBlocked = 4;  // not free, why not left unasked (no fallback)
 
 struct CandidatePosition {
   map::VoxelIndex index;
