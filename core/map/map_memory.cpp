@@ -136,6 +136,7 @@ bool SemanticMap::coarsenFar(SemanticNode* node, unsigned depth, const std::int6
       for (unsigned g = 0; g < 8; ++g) tree_.deleteChildSubtree(child, g);
       child->setLogOdds(s.max_log);
       child->setSemantic(occupied ? s.occupied_semantic : 0);
+      child->setSurfaceFaces(0);  // a coarse block is blocked or free as a whole
       child->setFlags(SemanticNode::kCoarseFlag);
       addCounts(classify(child), blockVoxels(cdepth), +1);
       ++counters_.coarsened_blocks;

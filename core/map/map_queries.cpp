@@ -61,7 +61,7 @@ std::optional<float> SemanticMap::logOdds(VoxelIndex v) const {
   return n->getLogOdds();
 }
 
-bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m) const {
+bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m, double reach_clearance_m) const {
   if (!p.allFinite() || !(clearance_m >= 0.0)) return false;
   const double c = std::min(clearance_m, kMaxClearanceM);
   const auto lo = indexAt(p - Eigen::Vector3d::Constant(c));
@@ -69,7 +69,40 @@ bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m) cons
   if (!lo || !hi) return false;
   const std::int64_t n = static_cast<std::int64_t>(hi->i - lo->i + 1) * (hi->j - lo->j + 1) * (hi->k - lo->k + 1);
   if (n > static_cast<std::int64_t>(kMaxQueryVoxels)) return false;
-  return forEachVoxelInBall(p, c, res_m_, [&](VoxelIndex v) { return classify(findLeaf(keyOf(v), nullptr)) == Label::kFree; });
+  if (!forEachVoxelInBall(p, c, res_m_, [&](VoxelIndex v) { return classify(findLeaf(keyOf(v), nullptr)) == Label::kFree; })) {
+    return false;
+  }
+  if (surface_band16_ == 0) return true;
+  // Every voxel meeting the ball is free: is one meeting the reach ball entered by a surface from
+  // an occupied face neighbour? Those neighbours lie within reach + r of p, outside that ball.
+  const double reach = reach_clearance_m >= 0.0 ? std::min(reach_clearance_m, c) : c;
+  const double c2 = reach * reach;
+  const auto meetsBall = [&](VoxelIndex v) {
+    const std::int32_t idx[3] = {v.i, v.j, v.k};
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double l = idx[a] * res_m_, h = l + res_m_;
+      const double d = p[a] < l ? l - p[a] : (p[a] > h ? p[a] - h : 0.0);
+      d2 += d * d;
+    }
+    return d2 <= c2;
+  };
+  return forEachVoxelInBall(p, reach + res_m_, res_m_, [&](VoxelIndex n) {
+    if (meetsBall(n)) return true;  // free, checked above (the reach ball is inside the first)
+    const SemanticNode* leaf = findLeaf(keyOf(n), nullptr);
+    if (leaf == nullptr || !(leaf->getLogOdds() >= occ_log_)) return true;
+    const std::uint8_t faces = leaf->surfaceFaces();
+    for (int f = 0; f < 6; ++f) {
+      if ((faces & (1u << f)) && meetsBall(neighbour(n, f))) return false;
+    }
+    return true;
+  });
+}
+
+std::uint8_t SemanticMap::surfaceFaces(VoxelIndex v) const {
+  if (!indexInMap(v)) return 0;
+  const SemanticNode* n = findLeaf(keyOf(v), nullptr);
+  return n != nullptr && n->getLogOdds() >= occ_log_ ? n->surfaceFaces() : 0;
 }
 
 bool SemanticMap::lineOfSight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, std::optional<VoxelIndex> ignore) const {

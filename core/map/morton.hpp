@@ -24,6 +24,10 @@ inline std::uint64_t mortonOfKey(std::uint32_t kx, std::uint32_t ky, std::uint32
 inline constexpr std::uint64_t kMortonMask = (1ull << 48) - 1;
 inline constexpr std::uint64_t kOccupiedFlag = 1ull << 48;
 inline constexpr std::uint64_t kInfraFlag = 1ull << 49;
+// A merged occupied update's surface faces (SemanticNode::surfaceFaces), bit per map::Face from
+// here (before the merge, SemanticMap::collectEndpoints keeps each point's place in bits 52..63).
+inline constexpr unsigned kSurfaceShift = 50;
+inline constexpr std::uint64_t kSurfaceFlags = 0x3Full << kSurfaceShift;
 
 // Child index of the node at `depth` (0 = root) on the path to the voxel with this code.
 inline unsigned childAt(std::uint64_t code, unsigned depth) {

@@ -474,6 +474,7 @@ void SemanticMap::applyConfig(const MapConfig& in) {
     p += "pin_obstacle_hits: " + std::to_string(in.pin_obstacle_hits) + " outside [0, 100], using 0\n";
     c.pin_obstacle_hits = 0;
   }
+  c.surface_face_band = clampSetting(in.surface_face_band, 0.0, 0.5, 0.0, "surface_face_band", p);
   c.batch_updates = std::clamp<std::size_t>(in.batch_updates, kMinBatch, std::size_t{1} << 26);
   c.max_points_per_pass = std::clamp<std::size_t>(in.max_points_per_pass, kMinPoints, std::size_t{1} << 24);
   if (in.mission_volume_enu_m && !in.mission_volume_enu_m->valid()) {
@@ -502,6 +503,7 @@ void SemanticMap::applyConfig(const MapConfig& in) {
   pin_obstacle_log_ = pinAt(c.pin_obstacle_hits);
   pin_first_hit_ = c.pin_infrastructure_hits == 1;
   pin_obstacle_first_hit_ = c.pin_obstacle_hits == 1;
+  surface_band16_ = static_cast<int>(std::lround(c.surface_face_band * 16.0));
 
   if (c.mission_volume_enu_m) {
     has_mission_ = true;
@@ -1062,8 +1064,19 @@ std::size_t SemanticMap::collectEndpoints(std::size_t ray_count, bool packed_key
       ++counters_.dropped_updates_outside_mission;
       continue;
     }
+    std::uint64_t where = 0;
+    if (surface_band16_ > 0) {
+      // Where in its voxel the point lies, in sixteenths per axis (the key is floor of the same
+      // product), for the surface faces below.
+      const std::int32_t key[3] = {kx, ky, kz};
+      for (int a = 0; a < 3; ++a) {
+        const double f = static_cast<double>(rays_[r].end[a]) * inv_res_ - static_cast<double>(key[a] - off);
+        const auto q = static_cast<std::uint64_t>(std::clamp(static_cast<int>(f * 16.0), 0, 15));
+        where |= q << (kWhereShift + 4 * a);
+      }
+    }
     endpoints_[m++] = detail::mortonOfKey(static_cast<std::uint32_t>(kx), static_cast<std::uint32_t>(ky), static_cast<std::uint32_t>(kz)) |
-                      detail::kOccupiedFlag | ((rays_[r].flags & kRayInfra) ? detail::kInfraFlag : 0);
+                      detail::kOccupiedFlag | ((rays_[r].flags & kRayInfra) ? detail::kInfraFlag : 0) | where;
   }
   // endpoints_ and rays_ have the same capacity; sort_tmp_ may be smaller, so sort in place in
   // pieces no larger than it and merge-free dedup needs a full sort: use std::sort when it is.
@@ -1073,13 +1086,35 @@ std::size_t SemanticMap::collectEndpoints(std::size_t ray_count, bool packed_key
     std::sort(endpoints_.begin(), endpoints_.begin() + static_cast<std::ptrdiff_t>(m),
               [](std::uint64_t a, std::uint64_t b) { return (a & detail::kMortonMask) < (b & detail::kMortonMask); });
   }
+  // One code per voxel: the flags of all its points, and the faces its surface crosses. A face is
+  // crossed when this scan's points in the voxel come within the band of it and also spread along
+  // its axis (by kSurfaceSpread16 sixteenths or more): a surface running on through the face, not
+  // one lying flat beside it (that one is seen, and hit, where it is).
+  constexpr std::uint64_t kFlags = detail::kOccupiedFlag | detail::kInfraFlag;
   std::size_t u = 0;
-  for (std::size_t i = 0; i < m; ++i) {
-    if (u > 0 && ((endpoints_[u - 1] ^ endpoints_[i]) & detail::kMortonMask) == 0) {
-      endpoints_[u - 1] |= endpoints_[i];
-    } else {
-      endpoints_[u++] = endpoints_[i];
+  for (std::size_t i = 0; i < m;) {
+    const std::uint64_t code = endpoints_[i] & detail::kMortonMask;
+    std::uint64_t flags = 0;
+    int lo[3] = {15, 15, 15}, hi[3] = {0, 0, 0};
+    std::size_t j = i;
+    for (; j < m && (endpoints_[j] & detail::kMortonMask) == code; ++j) {
+      flags |= endpoints_[j] & kFlags;
+      for (int a = 0; a < 3; ++a) {
+        const int q = static_cast<int>((endpoints_[j] >> (kWhereShift + 4 * a)) & 15u);
+        lo[a] = std::min(lo[a], q);
+        hi[a] = std::max(hi[a], q);
+      }
     }
+    std::uint64_t surface = 0;
+    if (surface_band16_ > 0) {
+      for (int a = 0; a < 3; ++a) {
+        if (hi[a] - lo[a] < kSurfaceSpread16) continue;
+        if (hi[a] >= 16 - surface_band16_) surface |= 1ull << (2 * a);  // Face::kPos*
+        if (lo[a] < surface_band16_) surface |= 1ull << (2 * a + 1);    // Face::kNeg*
+      }
+    }
+    endpoints_[u++] = code | flags | (surface << detail::kSurfaceShift);
+    i = j;
   }
   return u;
 }
@@ -1301,8 +1336,9 @@ bool SemanticMap::rangeIsNoOp(const SemanticNode* node, const std::uint64_t* b, 
     if (*p & detail::kOccupiedFlag) {
       if (!(v >= clamp_max_log_)) return false;
       if ((*p & detail::kInfraFlag) && !(s & SemanticNode::kInfraBit)) return false;
+      if (((*p & detail::kSurfaceFlags) >> detail::kSurfaceShift) & ~static_cast<std::uint64_t>(node->surfaceFaces())) return false;
     } else {
-      if (!(v <= clamp_min_log_) || s != 0) return false;
+      if (!(v <= clamp_min_log_) || s != 0 || node->surfaceFaces() != 0) return false;
     }
   }
   return true;
@@ -1319,20 +1355,23 @@ bool SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
         v += miss_log_;
         if (v < clamp_min_log_) v = clamp_min_log_;
       }
-      std::uint8_t s = node->semantic();
-      if (v <= clamp_min_log_ && (s & SemanticNode::kFaceMask) == 0) s = 0;
-      if (v == v0 && s == node->semantic() && node->flags() == 0) return false;
+      std::uint8_t s = node->semantic(), surface = node->surfaceFaces();
+      if (v <= clamp_min_log_ && (s & SemanticNode::kFaceMask) == 0) s = 0, surface = 0;
+      if (v == v0 && s == node->semantic() && surface == node->surfaceFaces() && node->flags() == 0) return false;
       node->setLogOdds(v);
       node->setSemantic(s);
+      node->setSurfaceFaces(surface);
       node->setFlags(0);
       return true;
     }
   }
   const float v0 = just_created ? 0.0f : node->getLogOdds();
   const std::uint8_t s0 = just_created ? 0 : node->semantic();
+  const std::uint8_t surface0 = just_created ? 0 : node->surfaceFaces();
   float v = v0;
-  std::uint8_t s = s0;
+  std::uint8_t s = s0, surface = surface0;
   if (code & detail::kOccupiedFlag) {
+    surface |= static_cast<std::uint8_t>((code & detail::kSurfaceFlags) >> detail::kSurfaceShift);
     if (!(v >= clamp_max_log_)) {
       v += hit_log_;
       if (v > clamp_max_log_) v = clamp_max_log_;
@@ -1357,13 +1396,14 @@ bool SemanticMap::applyLeaf(SemanticNode* node, bool just_created, std::uint64_t
     // Confidently free: forget the role so that free space prunes into large blocks, except
     // what was inspected: a surface voxel that flickers (a thin surface crossing it lets some rays
     // through) must not come back uninspected when it is hit again.
-    if (v <= clamp_min_log_ && (s & SemanticNode::kFaceMask) == 0) s = 0;
+    if (v <= clamp_min_log_ && (s & SemanticNode::kFaceMask) == 0) s = 0, surface = 0;
   }
   // At a clamp already (most free updates in mapped space): nothing to write, nothing to count.
-  if (!just_created && v == v0 && s == s0 && node->flags() == 0) return false;
+  if (!just_created && v == v0 && s == s0 && surface == surface0 && node->flags() == 0) return false;
   const Label before = just_created ? Label::kUnknown : classify(node);
   node->setLogOdds(v);
   node->setSemantic(s);
+  node->setSurfaceFaces(surface);
   node->setFlags(0);
   const Label after = classify(node);
   if (before != after) {
@@ -1396,6 +1436,7 @@ bool SemanticMap::finalizeInner(SemanticNode* node) {
   if (collapsible && tree_.pruneIfCollapsible(node)) return true;
   if (v != -std::numeric_limits<float>::infinity()) node->setLogOdds(v);
   node->setSemantic(s);
+  node->setSurfaceFaces(0);  // read from leaves only
   node->setFlags(0);
   return node->getLogOdds() != v0 || s != s0 || f0 != 0;
 }

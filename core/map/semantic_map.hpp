@@ -45,6 +45,15 @@ struct MapConfig {
   // flickering one lets paths through it. Something that moves (traffic on a deck) leaves pinned
   // voxels behind it: blocked space, never a path through something solid.
   int pin_obstacle_hits = 0;
+  // Surface reach (0 = off, OctoMap's semantics): when a scan's hits in a voxel come closer than
+  // this fraction of its edge to a face (rounded to sixteenths) and spread along that face's axis
+  // by two sixteenths or more (a surface running through the face, not lying flat beside it), the face
+  // is marked, and the neighbour across a marked face of an occupied voxel is blocked for
+  // clearance (isKnownFree, surfaceFaces for the collision snapshot) while it is free. A surface
+  // that crosses only an edge or a corner of a voxel is carved free by the rays passing beside it
+  // before one lands on it, and the VLP-16 never sees the part of a deck straight above it; the
+  // hits next to the face are where the surface goes on. At most 0.5.
+  double surface_face_band = 0.0;
 
   double memory_mib = 64.0;     // the map's share of the arena: tree + scratch, never exceeded
   // Scratch inside the share (taken at construction): the free-space bitset and the update batch.
@@ -217,12 +226,16 @@ class SemanticMap {
   Label labelAt(const Eigen::Vector3d& p_enu_m) const;
   // Log-odds of the leaf holding v (nullopt when unknown).
   std::optional<float> logOdds(VoxelIndex v) const;
-  // Every voxel meeting the ball (p, clearance_m) is known and not occupied. Unknown is not free.
-  bool isKnownFree(const Eigen::Vector3d& p_enu_m, double clearance_m) const;
+  // Every voxel meeting the ball (p, clearance_m) is known and not occupied, and no surface runs
+  // into one meeting the ball (p, reach_clearance_m) (MapConfig::surface_face_band; negative: the
+  // same ball, at most clearance_m). Unknown is not free.
+  bool isKnownFree(const Eigen::Vector3d& p_enu_m, double clearance_m, double reach_clearance_m = -1.0) const;
   // Every voxel the segment a→b passes through (both ends included) is known free; `ignore` (e.g.
   // the target face's own voxel) is skipped.
   bool lineOfSight(const Eigen::Vector3d& a_enu_m, const Eigen::Vector3d& b_enu_m,
                    std::optional<VoxelIndex> ignore = std::nullopt) const;
+  // Faces of v that a hit came within surface_face_band of (bit per Face), 0 unless occupied.
+  std::uint8_t surfaceFaces(VoxelIndex v) const;
   // Euclidean distance from p to the nearest point of an occupied voxel, searching max_radius_m
   // (capped at 50 m); kNoObstacle when there is none within it. 0 inside an occupied voxel.
   double distanceToNearestOccupied(const Eigen::Vector3d& p_enu_m, double max_radius_m) const;
@@ -321,6 +334,11 @@ class SemanticMap {
   float pin_log_ = std::numeric_limits<float>::infinity();  // pin_infrastructure_hits · hit, or never
   float pin_obstacle_log_ = std::numeric_limits<float>::infinity();  // pin_obstacle_hits · hit, or never
   bool pin_first_hit_ = false, pin_obstacle_first_hit_ = false;  // a pin of 1: any hit pins
+  int surface_band16_ = 0;  // surface_face_band in sixteenths of the voxel (0: off)
+  // collectEndpoints: a point's place in its voxel (4 bits an axis) rides in its code from here
+  // until the codes of a voxel are merged.
+  static constexpr unsigned kWhereShift = 52;
+  static constexpr int kSurfaceSpread16 = 2;
   Segmenter segmenter_;
   SemanticOcTree tree_;
 

@@ -31,18 +31,23 @@ class SemanticNode : public octomap::OcTreeNode {
   void setSemantic(std::uint8_t s) { semantic_ = s; }
   std::uint8_t flags() const { return flags_; }
   void setFlags(std::uint8_t f) { flags_ = f; }
+  // Faces (bit per map::Face) that a hit in this voxel came within MapConfig::surface_face_band
+  // of: the surface crosses into the neighbour there, hit or not (read while occupied only).
+  std::uint8_t surfaceFaces() const { return surface_; }
+  void setSurfaceFaces(std::uint8_t f) { surface_ = f; }
   bool isInfrastructure() const { return (semantic_ & kInfraBit) != 0; }
 
   // OctoMap's pruning merges eight children only when they compare equal and copies the data of
   // the first into the parent; both therefore include the semantic byte (templated on NODE, so
   // these hide the base versions statically).
   bool operator==(const SemanticNode& rhs) const {
-    return value == rhs.value && semantic_ == rhs.semantic_ && flags_ == rhs.flags_;
+    return value == rhs.value && semantic_ == rhs.semantic_ && flags_ == rhs.flags_ && surface_ == rhs.surface_;
   }
   void copyData(const SemanticNode& from) {
     value = from.value;
     semantic_ = from.semantic_;
     flags_ = from.flags_;
+    surface_ = from.surface_;
   }
 
   bool hasChildArray() const { return children != nullptr; }
@@ -64,6 +69,7 @@ class SemanticNode : public octomap::OcTreeNode {
 
   std::uint8_t semantic_ = 0;
   std::uint8_t flags_ = 0;
+  std::uint8_t surface_ = 0;
 };
 
 class SemanticOcTree final : public octomap::OccupancyOcTreeBase<SemanticNode> {

@@ -239,6 +239,68 @@ TEST(MapIntegrate, APinOfOneTakesAHitAfterManyMisses) {
   }
 }
 
+TEST(MapIntegrate, ASurfaceRunningThroughAFaceBlocksTheFreeNeighbourForClearance) {
+  // A corrugated wall, y and z in [-10, 11), seen from (0.5, 0.5, 0.5): in every 1 m of height
+  // it leans from x = wall_x to wall_x + slope_m, so each voxel (5, j, k) holds a strip of it
+  // spread along x; the rays carve x < 5 free. From x = 5.02 the strip runs towards voxel 4's side
+  // (0.02 m from the face) and may go on into (4, j, k), which no ray has hit.
+  const auto run = [](double band, float wall_x, float slope_m = 0.15f) {
+    MapConfig c = config(1.0);
+    c.pin_infrastructure_hits = 1;
+    c.pin_obstacle_hits = 1;
+    c.surface_face_band = band;
+    auto m = std::make_unique<SemanticMap>(c);
+    std::vector<Eigen::Vector3f> pts;
+    for (int a = -100; a < 110; ++a)
+      for (int b = -100; b < 110; ++b) {
+        const float z = 0.05f + 0.1f * static_cast<float>(b);
+        pts.emplace_back(wall_x + slope_m * (z - std::floor(z)), 0.05f + 0.1f * static_cast<float>(a), z);
+      }
+    integrate(*m, {0.5, 0.5, 0.5}, pts, std::vector<PointClass>(pts.size(), PointClass::kInfrastructure));
+    EXPECT_EQ(m->recountLabels(), m->counts());
+    return m;
+  };
+  const Eigen::Vector3d p(3.5, 0.5, 0.5);  // 0.5 m from voxel 4's box, 1.5 m from the wall's voxels
+  const auto off = run(0.0, 5.02f);
+  const auto near = run(0.125, 5.02f);
+  const auto middle = run(0.125, 5.4f);
+  const auto far_side = run(0.125, 5.8f);
+  const auto flat = run(0.125, 5.02f, 0.0f);  // flat beside the face: hit where it is, not beyond
+  // Occupancy is OctoMap's either way; only the face bits differ.
+  EXPECT_EQ(off->counts(), near->counts());
+  EXPECT_EQ(near->label({4, 0, 0}), Label::kFree);
+  EXPECT_EQ(near->label({5, 0, 0}), Label::kInfraUninspected);
+  // Along the wall every face but the two x faces is crossed (the hits fill the voxel's y and z).
+  const std::uint8_t along = faceBit(Face::kPosY) | faceBit(Face::kNegY) | faceBit(Face::kPosZ) | faceBit(Face::kNegZ);
+  EXPECT_EQ(off->surfaceFaces({5, 0, 0}), 0);
+  EXPECT_EQ(near->surfaceFaces({5, 0, 0}), along | faceBit(Face::kNegX));
+  EXPECT_EQ(middle->surfaceFaces({5, 0, 0}), along);
+  EXPECT_EQ(far_side->surfaceFaces({5, 0, 0}), along | faceBit(Face::kPosX));
+  EXPECT_EQ(flat->surfaceFaces({5, 0, 0}), along);
+  EXPECT_EQ(near->surfaceFaces({4, 0, 0}), 0);  // free voxels carry none
+  // Clearance: the ball around p meets voxel 4.
+  EXPECT_TRUE(off->isKnownFree(p, 0.6));
+  EXPECT_FALSE(near->isKnownFree(p, 0.6));
+  EXPECT_TRUE(near->isKnownFree(p, 0.6, 0.45));   // kept 0.45 m from where a surface may be: free
+  EXPECT_FALSE(near->isKnownFree(p, 0.6, 0.55));
+  EXPECT_FALSE(near->isKnownFree(p, 0.6, 5.0));   // never more than the clearance itself
+  EXPECT_TRUE(middle->isKnownFree(p, 0.6));
+  EXPECT_TRUE(far_side->isKnownFree(p, 0.6));
+  EXPECT_TRUE(flat->isKnownFree(p, 0.6));
+  // A ball that stops short of voxel 4 is free whatever the band.
+  EXPECT_TRUE(near->isKnownFree({3.0, 0.5, 0.5}, 0.6));
+  // A later hit inside voxel 4 makes it occupied like any other.
+  integrate(*near, {0.5, 0.5, 0.5}, {Eigen::Vector3f(4.6f, 0.5f, 0.5f)}, {PointClass::kInfrastructure});
+  EXPECT_EQ(near->label({4, 0, 0}), Label::kInfraUninspected);
+  EXPECT_EQ(near->surfaceFaces({4, 0, 0}), 0);
+  // Out of range: at most half a voxel.
+  MapConfig bad = config(1.0);
+  bad.surface_face_band = 0.7;
+  SemanticMap clamped(bad);
+  EXPECT_NE(clamped.configProblems().find("surface_face_band"), std::string::npos);
+  EXPECT_DOUBLE_EQ(clamped.config().surface_face_band, 0.5);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Segmentation
 
