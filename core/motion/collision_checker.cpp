@@ -97,11 +97,12 @@ CheckerStatus CollisionChecker::prepare(const OccupancyView& view, const Aabb& b
   prepared_ = false;
   blocked_voxels_ = 0;
   near_voxels_ = 0;
+  reached_voxels_ = 0;
   if (!bounds_m.valid()) return CheckerStatus::kInvalidBounds;
   const double r = view.resolutionM();
   if (!std::isfinite(r) || r <= 0.0) return CheckerStatus::kInvalidResolution;
   const VehicleShape& v = config_.vehicle;
-  if (!std::isfinite(v.radius_m) || !std::isfinite(v.margin_m) || v.radius_m < 0.0 || v.margin_m < 0.0) {
+  if (!std::isfinite(v.radius_m) || !std::isfinite(v.margin_m) || v.radius_m < 0.0 || v.margin_m < 0.0 || !(v.reach_margin_m >= 0.0)) {
     return CheckerStatus::kInvalidVehicle;
   }
   const double reach = (v.collisionRadiusM() + kNumericPadM) / r;  // in voxels
@@ -120,6 +121,8 @@ CheckerStatus CollisionChecker::prepare(const OccupancyView& view, const Aabb& b
   inv_resolution_ = 1.0 / r;
   reach_cells_ = reach;
   reach_cells_sq_ = reach * reach;
+  const double reached = (v.reachRadiusM() + kNumericPadM) / r;
+  reached_cells_sq_ = reached * reached;
   bounds_ = bounds_m;
   pad_ = pad;
   nx_ = static_cast<std::int32_t>(nx);
@@ -160,6 +163,27 @@ CheckerStatus CollisionChecker::prepare(const OccupancyView& view, const Aabb& b
         cells_[linear(i, j, k)] = s == 0 ? kSafeBit : s;
         clearance_[linear(i, j, k)] = 0;
         if (s != 0) ++blocked_voxels_;
+      }
+
+  // Surfaces reaching on: a free voxel across a face that an occupied voxel's surface crosses is
+  // blocked (the map has not hit the surface in it yet). Marked voxels are not asked again.
+  static constexpr int kStep[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (std::int32_t k = 0; k < nz_; ++k)
+    for (std::int32_t j = 0; j < ny_; ++j)
+      for (std::int32_t i = 0; i < nx_; ++i) {
+        if (cells_[linear(i, j, k)] != static_cast<std::uint8_t>(Occupancy::kOccupied)) continue;
+        const std::uint8_t faces = view.surfaceFaces({origin_key_.i + i, origin_key_.j + j, origin_key_.k + k});
+        if (faces == 0) continue;
+        for (int f = 0; f < 6; ++f) {
+          if (!(faces & (1u << f))) continue;
+          const std::int32_t a = i + kStep[f][0], b = j + kStep[f][1], c = k + kStep[f][2];
+          if (a < 0 || a >= nx_ || b < 0 || b >= ny_ || c < 0 || c >= nz_) continue;
+          std::uint8_t& cell = cells_[linear(a, b, c)];
+          if ((cell & kStateMask) != 0) continue;
+          cell = static_cast<std::uint8_t>(Occupancy::kOccupied) | kReachedBit;
+          ++blocked_voxels_;
+          ++reached_voxels_;
+        }
       }
 
   // Dilate: a blocked voxel takes away "safe" from every voxel within R of its box. Only blocked
@@ -252,9 +276,11 @@ bool CollisionChecker::nearVoxelFree(std::size_t idx, std::int32_t i, std::int32
     const double gx = std::max({0.0, lo.x - smax.x, smin.x - hi.x});
     const double gy = std::max({0.0, lo.y - smax.y, smin.y - hi.y});
     const double gz = std::max({0.0, lo.z - smax.z, smin.z - hi.z});
-    if (gx * gx + gy * gy + gz * gz > reach_cells_sq_) continue;
+    // A reached voxel (a surface may run into it) is kept at the reach radius.
+    const double limit = (cells_[static_cast<std::size_t>(static_cast<std::int64_t>(idx) + off.linear)] & kReachedBit) ? reached_cells_sq_ : reach_cells_sq_;
+    if (gx * gx + gy * gy + gz * gz > limit) continue;
     ++counters_.box_tests;
-    if (segmentBoxDistanceSq(p0, p1, lo, hi) <= reach_cells_sq_) return false;
+    if (segmentBoxDistanceSq(p0, p1, lo, hi) <= limit) return false;
   }
   return true;
 }

@@ -9,7 +9,8 @@
 // around them are part of the snapshot).
 //
 // How (README.md): prepare() copies the voxel states of the bounds, padded by R, into a dense
-// byte grid and marks "safe" every free voxel whose box is farther than R from every blocked box.
+// byte grid (a free voxel that an occupied neighbour's surface runs into, OccupancyView::
+// surfaceFaces, is blocked, kept at VehicleShape::reachRadiusM() instead of R) and marks "safe" every free voxel whose box is farther than R from every blocked box.
 // A segment walks the voxels it crosses (3-D DDA, one voxel per step: resolution-aware by
 // construction); safe voxels cost one byte read; in the thin band of non-safe voxels next to
 // obstacles the part of the segment inside the voxel is tested exactly (a convex piecewise-
@@ -19,6 +20,7 @@
 //
 // Memory: two bytes per snapshot voxel, allocated in the constructor for CheckerConfig::max_cells;
 // prepare() and the queries never allocate. Queries are const and not thread-safe (counters).
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -31,7 +33,10 @@ namespace gatsbi::motion {
 struct VehicleShape {
   double radius_m = 0.4;  // body (rotors included)
   double margin_m = 0.3;  // safety margin on top
+  // The margin kept from voxels a surface runs into (OccupancyView::surfaceFaces), at most margin_m.
+  double reach_margin_m = 0.3;
   double collisionRadiusM() const { return radius_m + margin_m; }
+  double reachRadiusM() const { return radius_m + std::min(margin_m, reach_margin_m); }
 };
 
 struct CheckerConfig {
@@ -44,7 +49,7 @@ enum class CheckerStatus : std::uint8_t {
   kNotPrepared,        // no snapshot yet
   kInvalidBounds,      // empty, inverted or non-finite planning bounds
   kInvalidResolution,  // the view's resolution is not a positive finite number
-  kInvalidVehicle,     // negative or non-finite radius or margin
+  kInvalidVehicle,     // negative or non-finite radius or margins
   kRegionTooLarge,     // the padded bounds need more voxels than max_cells
   kResolutionTooFine,  // R spans more voxels than the neighbour table holds (R / r >= ~7)
   kAllocationFailed,   // FclChecker only: OctoMap or FCL could not allocate
@@ -101,6 +106,9 @@ class CollisionChecker {
   std::int64_t snapshotVoxels() const { return static_cast<std::int64_t>(nx_) * ny_ * nz_; }
   std::int64_t blockedVoxels() const { return blocked_voxels_; }
   std::int64_t nearVoxels() const { return near_voxels_; }
+  // Free voxels of the view blocked because an occupied neighbour's surface reaches into them
+  // (OccupancyView::surfaceFaces); counted in blockedVoxels() too.
+  std::int64_t reachedVoxels() const { return reached_voxels_; }
 
  private:
   struct Offset {
@@ -109,6 +117,7 @@ class CollisionChecker {
   };
   static constexpr std::uint8_t kStateMask = 0x3;  // Occupancy value
   static constexpr std::uint8_t kSafeBit = 0x4;
+  static constexpr std::uint8_t kReachedBit = 0x8;  // free in the view, blocked by a surface reaching in
 
   std::size_t linear(std::int32_t i, std::int32_t j, std::int32_t k) const {
     return static_cast<std::size_t>(i) +
@@ -126,6 +135,7 @@ class CollisionChecker {
   double inv_resolution_ = 0.0;
   double reach_cells_ = 0.0;     // (R + pad) / r
   double reach_cells_sq_ = 0.0;
+  double reached_cells_sq_ = 0.0;  // the same from reached voxels: (reachRadiusM() + pad) / r, squared
   Vec3 origin_m_;                // world position of the snapshot's voxel (0, 0, 0) corner
   VoxelKey origin_key_;
   std::int32_t nx_ = 0, ny_ = 0, nz_ = 0;
@@ -138,6 +148,7 @@ class CollisionChecker {
   std::int32_t offset_count_ = 0;
   std::int64_t blocked_voxels_ = 0;
   std::int64_t near_voxels_ = 0;
+  std::int64_t reached_voxels_ = 0;
   mutable CheckerCounters counters_;
 };
 

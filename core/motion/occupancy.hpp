@@ -46,6 +46,10 @@ class OccupancyView {
   virtual double resolutionM() const = 0;
   // Any key is allowed; voxels outside what the map holds are kUnknown.
   virtual Occupancy at(const VoxelKey& key) const = 0;
+  // Of an occupied voxel: the faces its surface was seen to cross (bit 0 +x, 1 -x, 2 +y, 3 -y,
+  // 4 +z, 5 -z). A free neighbour across such a face may hold surface no ray has hit yet, and
+  // CollisionChecker blocks it. 0: none known (the default; grids and OctoMap trees).
+  virtual std::uint8_t surfaceFaces(const VoxelKey& /*key*/) const { return 0; }
 };
 
 // Dense grid over a box of voxels; everything outside it is kUnknown. Allocates once, in the

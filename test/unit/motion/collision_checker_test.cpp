@@ -153,6 +153,58 @@ TEST(Checker, UnknownSpaceIsAnObstacleAndReasonsAreNamed) {
   EXPECT_EQ(edge.classify({1.2, 0, 0}), PointClass::kTooClose);
 }
 
+// A grid whose occupied voxels report surface faces.
+class SurfaceGrid final : public OccupancyView {
+ public:
+  SurfaceGrid(VoxelGrid grid, VoxelKey key, std::uint8_t faces) : grid_(std::move(grid)), key_(key), faces_(faces) {}
+  double resolutionM() const override { return grid_.resolutionM(); }
+  Occupancy at(const VoxelKey& key) const override { return grid_.at(key); }
+  std::uint8_t surfaceFaces(const VoxelKey& key) const override { return key == key_ ? faces_ : 0; }
+
+ private:
+  VoxelGrid grid_;
+  VoxelKey key_;
+  std::uint8_t faces_;
+};
+
+TEST(Checker, ASurfaceReachingIntoAFreeVoxelBlocksIt) {
+  // Voxel (5, 0, 0) is occupied and its surface crosses its -x face: voxel (4, 0, 0), free in the
+  // map, is blocked. Its +y bit points at an occupied voxel (nothing to add), its +z bit at a
+  // free one.
+  VoxelGrid g = VoxelGrid::covering(1.0, {{-2, -6, -6}, {12, 6, 6}}, Occupancy::kFree);
+  g.set({5, 0, 0}, Occupancy::kOccupied);
+  g.set({5, 1, 0}, Occupancy::kOccupied);
+  CheckerConfig c;
+  c.vehicle = {0.4, 0.3};  // R = 0.7 m
+  const Aabb bounds{{0, -4, -4}, {10, 4, 4}};
+  CollisionChecker plain(c), reach(c);
+  ASSERT_EQ(plain.prepare(SurfaceGrid(g, {5, 0, 0}, 0), bounds), CheckerStatus::kOk);
+  ASSERT_EQ(reach.prepare(SurfaceGrid(g, {5, 0, 0}, 0x01 | 0x02 | 0x04 | 0x10), bounds), CheckerStatus::kOk);
+  EXPECT_EQ(plain.reachedVoxels(), 0);
+  EXPECT_EQ(reach.reachedVoxels(), 3);  // (4, 0, 0), (6, 0, 0) and (5, 0, 1)
+  EXPECT_EQ(reach.blockedVoxels(), plain.blockedVoxels() + 3);
+  // 0.6 m from voxel 4, 1.6 m from voxel 5.
+  EXPECT_EQ(plain.classify({3.4, 0.5, 0.5}), PointClass::kFree);
+  EXPECT_EQ(reach.classify({3.4, 0.5, 0.5}), PointClass::kTooClose);
+  EXPECT_EQ(reach.classify({4.5, 0.5, 0.5}), PointClass::kOccupied);
+  EXPECT_EQ(reach.classify({3.2, 0.5, 0.5}), PointClass::kFree);  // 0.8 m from voxel 4
+  EXPECT_TRUE(plain.segmentFree({3.4, -3, 0.5}, {3.4, 3, 0.5}));
+  EXPECT_FALSE(reach.segmentFree({3.4, -3, 0.5}, {3.4, 3, 0.5}));
+  EXPECT_TRUE(reach.segmentFree({3.2, -3, 0.5}, {3.2, 3, 0.5}));
+  // With a smaller margin from reached voxels (0.1 m: 0.5 m in all) 0.6 m from voxel 4 is free,
+  // 0.45 m is not, and the occupied voxels keep the full 0.7 m.
+  c.vehicle.reach_margin_m = 0.1;
+  CollisionChecker loose(c);
+  ASSERT_EQ(loose.prepare(SurfaceGrid(g, {5, 0, 0}, 0x01 | 0x02 | 0x04 | 0x10), bounds), CheckerStatus::kOk);
+  EXPECT_EQ(loose.classify({3.4, 0.5, 0.5}), PointClass::kFree);
+  EXPECT_EQ(loose.classify({3.55, 0.5, 0.5}), PointClass::kTooClose);
+  EXPECT_TRUE(loose.segmentFree({3.4, -3, 0.5}, {3.4, 3, 0.5}));
+  EXPECT_EQ(loose.classify({4.5, 1.5, -0.25}), PointClass::kTooClose);  // 0.5 m from voxel (5, 1, 0), occupied
+  c.vehicle.reach_margin_m = std::nan("");
+  CollisionChecker bad(c);
+  EXPECT_EQ(bad.prepare(g, bounds), CheckerStatus::kInvalidVehicle);
+}
+
 TEST(Checker, OcTreeViewTreatsUnmappedAsUnknown) {
   octomap::OcTree tree(0.5);
   // Only a slab z in [0, 3) is mapped as free; one voxel in it is occupied.
