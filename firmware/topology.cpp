@@ -87,6 +87,7 @@ map::MapConfig mapConfigFrom(const config::Params& p) {
   c.segmentation.ground_height_m = p.map.ground_height_m;
   c.pin_infrastructure_hits = static_cast<int>(p.map.pin_infrastructure_hits);
   c.pin_obstacle_hits = static_cast<int>(p.map.pin_obstacle_hits);
+  c.surface_face_band = p.map.surface_face_band;
   c.tree_reserve_mib = p.map.tree_reserve_mib;
   return c;
 }

@@ -120,6 +120,7 @@ struct Params {
     double ground_height_m = 0.0;
     std::uint32_t pin_infrastructure_hits = 0;
     std::uint32_t pin_obstacle_hits = 0;
+    double surface_face_band = 0.0;  // of the voxel edge
     double tree_reserve_mib = 0.0;
     bool operator==(const Map&) const = default;
   } map;
@@ -145,6 +146,7 @@ struct Params {
   struct Vehicle {
     double radius_m = 0.0;
     double safety_margin_m = 0.0;
+    double reach_margin_m = 0.0;
     double max_speed_m_s = 0.0;
     double max_accel_m_s2 = 0.0;
     double takeoff_altitude_m = 0.0;

@@ -31,6 +31,7 @@ inline CandidateConfig candidateConfigFromParams(const config::Params& p) {
   c.view = viewFromParams(p.view);
   c.camera = cameraFromParams(p.camera);
   c.clearance_m = p.vehicle.radius_m + p.vehicle.safety_margin_m;
+  c.reach_clearance_m = p.vehicle.radius_m + p.vehicle.reach_margin_m;
   c.max_per_face = static_cast<std::int32_t>(p.planner.max_viewpoints_per_face);
   c.half_voxel_fallback = p.planner.half_voxel_viewpoints;
   return c;

@@ -853,7 +853,7 @@ bool ViewpointGenerator::clearanceOk(std::int32_t position) {
   if (pos.clearance == kClearanceUntested) {
     charge(clearance_cost_);
     const Eigen::Vector3d q = positionEnuM(position);
-    if (map_->isKnownFree(q, config_.clearance_m)) {
+    if (map_->isKnownFree(q, config_.clearance_m, config_.reach_clearance_m)) {
       pos.clearance = kClearanceFree;
     } else if (!config_.half_voxel_fallback) {
       pos.clearance = kClearanceBlocked;  // only the fallback asks why

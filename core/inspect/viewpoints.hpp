@@ -106,6 +106,7 @@ struct CandidateConfig {
   ViewModel view;
   CameraModel camera;
   double clearance_m = 1.1;       // vehicle.radius_m + vehicle.safety_margin_m
+  double reach_clearance_m = 1.1; // from voxels a surface runs into: vehicle.radius_m + vehicle.reach_margin_m
   std::int32_t max_per_face = 32; // planner.max_viewpoints_per_face
   // A face no voxel centre can inspect tries the half-voxel lattice (8 times the points) before it
   // counts as uninspectable: a face seen only from a thin shell (between an arch and its deck, a

@@ -4,6 +4,8 @@
 // module blocks it). One exception: the space the vehicle has physically flown through is free
 // even where the LiDAR never measured it (the blind cone straight below and above a VLP-16): the
 // vehicle keeps a set of "flown" voxels, those within `flown_radius_m` of its recorded positions.
+// Occupied voxels also tell which faces their surface crosses (map.surface_face_band), so that
+// the collision snapshot blocks the free voxels it reaches into.
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -46,6 +48,10 @@ class MapOccupancy final : public motion::OccupancyView {
         return flown_ != nullptr && flown_->contains(v) ? motion::Occupancy::kFree : motion::Occupancy::kUnknown;
       default: return motion::Occupancy::kOccupied;
     }
+  }
+  // The map's Face bits are the motion module's order (+x, -x, +y, -y, +z, -z).
+  std::uint8_t surfaceFaces(const motion::VoxelKey& key) const override {
+    return map_.surfaceFaces(map::VoxelIndex{key.i, key.j, key.k});
   }
 
  private:

@@ -38,6 +38,7 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.legs.rrt.max_path_points = kMaxLegPoints;
   s.checker.vehicle.radius_m = p.vehicle.radius_m;
   s.checker.vehicle.margin_m = p.vehicle.safety_margin_m;
+  s.checker.vehicle.reach_margin_m = p.vehicle.reach_margin_m;
   s.lazy.dd_ratio = p.planner.dd;
   s.replan_period_s = p.planner.replan_period_s;
   s.gtsp_units_per_work_unit = gtsp_units_per_work_unit;

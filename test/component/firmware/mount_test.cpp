@@ -135,6 +135,7 @@ TEST(MapConfigFrom, CarriesEveryMapKey) {
   p.map.ground_height_m = -3.0;
   p.map.pin_infrastructure_hits = 3;
   p.map.pin_obstacle_hits = 4;
+  p.map.surface_face_band = 0.125;
   p.map.tree_reserve_mib = 96.0;
   p.exec.map_share_mib = 512;
   const map::MapConfig c = mapConfigFrom(p);
@@ -143,6 +144,7 @@ TEST(MapConfigFrom, CarriesEveryMapKey) {
   EXPECT_EQ(c.segmentation.ground_height_m, -3.0);
   EXPECT_EQ(c.pin_infrastructure_hits, 3);
   EXPECT_EQ(c.pin_obstacle_hits, 4);
+  EXPECT_EQ(c.surface_face_band, 0.125);
   EXPECT_EQ(c.tree_reserve_mib, 96.0);
   EXPECT_EQ(c.memory_mib, 512.0);
 }

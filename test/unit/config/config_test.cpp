@@ -437,6 +437,8 @@ TEST(LoadConfig, CrossFieldRulesNameBothKeys) {
               ElementsAre("t.toml: camera.pitch_min_deg: 10 deg must be at most camera.pitch_deg (0 deg)"));
   EXPECT_THAT(problems("[exec]\nbase_rate_hz = 50\n[log]\nflush_rate_hz = 100\n"),
               ElementsAre("t.toml: log.flush_rate_hz: 100 Hz must be at most exec.base_rate_hz (50 Hz)"));
+  EXPECT_THAT(problems("[vehicle]\nreach_margin_m = 0.6\n"),
+              ElementsAre("t.toml: vehicle.reach_margin_m: 0.6 m must be at most vehicle.safety_margin_m (0.5 m)"));
   EXPECT_THAT(problems("[map]\ntree_reserve_mib = 1500\n"),
               ElementsAre("t.toml: map.tree_reserve_mib: 1500 MiB must be at most exec.map_share_mib (1024 MiB)"));
 }

@@ -115,6 +115,7 @@ TEST(InspectCamera, ModelsFromTheConfiguration) {
   EXPECT_DOUBLE_EQ(view.half_fov_rad, degToRad(p.view.half_fov_deg));
   const CandidateConfig cc = candidateConfigFromParams(p);
   EXPECT_DOUBLE_EQ(cc.clearance_m, p.vehicle.radius_m + p.vehicle.safety_margin_m);
+  EXPECT_DOUBLE_EQ(cc.reach_clearance_m, p.vehicle.radius_m + p.vehicle.reach_margin_m);
   EXPECT_EQ(cc.max_per_face, static_cast<std::int32_t>(p.planner.max_viewpoints_per_face));
 }
 

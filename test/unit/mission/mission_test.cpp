@@ -91,6 +91,34 @@ TEST(MapOccupancy, UnknownIsUnknownUnlessFlownThrough) {
   EXPECT_DOUBLE_EQ(view.resolutionM(), 1.0);
 }
 
+TEST(MapOccupancy, CarriesTheFacesASurfaceRunsThroughToTheCollisionSnapshot) {
+  // A wall leaning from x = 5.02 to 5.17 in every metre of height: it runs up to voxel 4's side.
+  map::MapConfig mc;
+  mc.resolution_m = 1.0;
+  mc.memory_mib = 16;
+  mc.pin_infrastructure_hits = 1;
+  mc.surface_face_band = 0.125;
+  map::SemanticMap m(mc);
+  std::vector<Eigen::Vector3f> pts;
+  for (int a = -60; a < 70; ++a)
+    for (int b = -60; b < 70; ++b) {
+      const float z = 0.05f + 0.1f * static_cast<float>(b);
+      pts.emplace_back(5.02f + 0.15f * (z - std::floor(z)), 0.05f + 0.1f * static_cast<float>(a), z);
+    }
+  m.integrateScan({Eigen::Vector3d(0.5, 0.5, 0.5), pts, std::vector<map::PointClass>(pts.size(), map::PointClass::kInfrastructure)});
+  MapOccupancy view(m, nullptr);
+  EXPECT_EQ(view.at({4, 0, 0}), motion::Occupancy::kFree);
+  EXPECT_EQ(view.surfaceFaces({5, 0, 0}) & 0x03, 0x02);  // -x, not +x
+  EXPECT_EQ(view.surfaceFaces({4, 0, 0}), 0);
+  motion::CheckerConfig cc;
+  cc.vehicle = {0.4, 0.3, 0.1};  // 0.7 m from what is there, 0.5 m from where a surface may go on
+  motion::CollisionChecker checker(cc);
+  ASSERT_EQ(checker.prepare(view, {{1, -2, -2}, {3.9, 2, 2}}), motion::CheckerStatus::kOk);
+  EXPECT_GT(checker.reachedVoxels(), 0);
+  EXPECT_EQ(checker.classify({3.6, 0.5, 0.5}), motion::PointClass::kTooClose);  // 0.4 m from voxel 4
+  EXPECT_EQ(checker.classify({3.45, 0.5, 0.5}), motion::PointClass::kFree);    // 0.55 m
+}
+
 TEST(EscapePoint, LeavesABlockedStartForTheNearestFreePoint) {
   motion::VoxelGrid g(1.0, {-10, -10, -10}, 20, 20, 20, motion::Occupancy::kFree);
   g.set({0, 0, 0}, motion::Occupancy::kOccupied);
