@@ -20,6 +20,7 @@
 
 #include "core/inspect/viewpoints.hpp"
 #include "core/mission/leg_source.hpp"
+#include "core/mission/settings.hpp"
 #include "core/vision/defects.hpp"
 #include "core/vision/image_source.hpp"
 #include "core/exec/alloc_hooks.hpp"
@@ -344,15 +345,15 @@ int main(int argc, char** argv) {
   const double clearance_m = params.vehicle.radius_m + params.vehicle.safety_margin_m;
   const auto insp = sitl::computeInspectable(*grid, faces, {.view = view, .clearance_m = clearance_m});
   const auto counts = sitl::countInspectable(*grid, faces, insp);
-  // The same with the planner's margins (inspect::CandidateConfig's band, cone and FOV margins, the
-  // band shrunk by the capture tolerance at each end too, cone and FOV by asin(tolerance / nearest
-  // distance) more): what a planner that keeps its picture valid from anywhere within the capture
+  // The same with the planner's margins (the mission's CandidateConfig: band, cone and FOV margins,
+  // the FOV's with the capture yaw tolerance; the band shrunk by the capture tolerance at each end
+  // too, cone and FOV by asin(tolerance / nearest distance) more): what a planner that keeps its picture valid from anywhere within the capture
   // tolerance can reach at best. A voxel inspectable only from a shell thinner than that
   // (covered_bridge's deck and roof inside, 3 m apart with 1.1 m of clearance each) counts in
   // inspectable_voxels but not here.
   std::size_t inspectable_with_margin = 0;
   {
-    const inspect::CandidateConfig margins;
+    const inspect::CandidateConfig margins = mission::plannerSettingsFromParams(params, 1).candidates;
     sitl::ViewParams tight = view;
     const double tol_m = params.mission.capture_tolerance_m;
     tight.min_m += margins.margin_distance_m + tol_m;
