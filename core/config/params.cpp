@@ -144,7 +144,7 @@ constexpr std::array kSchema{
              "An infrastructure voxel hit in this many scans (net of misses) stays occupied: a thin or curved surface crossing a voxel lets most rays through, its faces would flicker, and one that clips a corner would be carved free. 0: OctoMap's rule."),
     intParam(GATSBI_PARAM(map, pin_obstacle_hits), "scans", 1, 0, 100,
              "The same for obstacles (trees, terrain): a flickering one would let paths through it. Anything that moves leaves blocked space behind. 0: OctoMap's rule."),
-    floatParam(GATSBI_PARAM(map, surface_face_band), "voxel", 0.125, 0.0, 0.5,
+    floatParam(GATSBI_PARAM(map, surface_face_band), "voxel", 0.0625, 0.0, 0.5,
                "Hits of a scan this close to a face of their voxel (a fraction of its edge, in sixteenths), spread along the face's axis, say the surface runs on into the neighbour there: while that neighbour is free (no ray has hit its part of the surface yet), clearance counts it as blocked. 0: off."),
     floatParam(GATSBI_PARAM(map, tree_reserve_mib), "MiB", 0.0, 0.0, 65536.0,
                "Of the map's share, MiB taken and touched at start-up, so that a growing map makes no heap calls or page faults in flight (all of the tree's part if more). 0: the tree takes 64 KiB chunks as it grows."),
