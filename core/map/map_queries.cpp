@@ -77,16 +77,7 @@ bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m, doub
   // an occupied face neighbour? Those neighbours lie within reach + r of p, outside that ball.
   const double reach = reach_clearance_m >= 0.0 ? std::min(reach_clearance_m, c) : c;
   const double c2 = reach * reach;
-  const auto meetsBall = [&](VoxelIndex v) {
-    const std::int32_t idx[3] = {v.i, v.j, v.k};
-    double d2 = 0;
-    for (int a = 0; a < 3; ++a) {
-      const double l = idx[a] * res_m_, h = l + res_m_;
-      const double d = p[a] < l ? l - p[a] : (p[a] > h ? p[a] - h : 0.0);
-      d2 += d * d;
-    }
-    return d2 <= c2;
-  };
+  const auto meetsBall = [&](VoxelIndex v) { return boxDistanceSq(p, v, res_m_) <= c2; };
   return forEachVoxelInBall(p, reach + res_m_, res_m_, [&](VoxelIndex n) {
     if (meetsBall(n)) return true;  // free, checked above (the reach ball is inside the first)
     const SemanticNode* leaf = findLeaf(keyOf(n), nullptr);
@@ -100,7 +91,7 @@ bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m, doub
 }
 
 std::uint8_t SemanticMap::surfaceFaces(VoxelIndex v) const {
-  if (!indexInMap(v)) return 0;
+  if (surface_band16_ == 0 || !indexInMap(v)) return 0;  // off: no lookup per occupied voxel
   const SemanticNode* n = findLeaf(keyOf(v), nullptr);
   return n != nullptr && n->getLogOdds() >= occ_log_ ? n->surfaceFaces() : 0;
 }

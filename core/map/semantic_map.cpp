@@ -1099,6 +1099,7 @@ std::size_t SemanticMap::collectEndpoints(std::size_t ray_count, bool packed_key
     std::size_t j = i;
     for (; j < m && (endpoints_[j] & detail::kMortonMask) == code; ++j) {
       flags |= endpoints_[j] & kFlags;
+      if (surface_band16_ == 0) continue;
       for (int a = 0; a < 3; ++a) {
         const int q = static_cast<int>((endpoints_[j] >> (kWhereShift + 4 * a)) & 15u);
         lo[a] = std::min(lo[a], q);

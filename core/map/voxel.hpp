@@ -90,6 +90,18 @@ inline Eigen::Vector3d minCornerOf(VoxelIndex v, double resolution_m) {
   return {v.i * resolution_m, v.j * resolution_m, v.k * resolution_m};
 }
 
+// Squared distance from p to voxel v's box (0 inside it).
+inline double boxDistanceSq(const Eigen::Vector3d& p, VoxelIndex v, double resolution_m) {
+  const std::int32_t idx[3] = {v.i, v.j, v.k};
+  double d2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double l = idx[a] * resolution_m, h = (idx[a] + 1) * resolution_m;
+    const double d = p[a] < l ? l - p[a] : (p[a] > h ? p[a] - h : 0.0);
+    d2 += d * d;
+  }
+  return d2;
+}
+
 // Calls visit(v) for every voxel whose box meets the ball of radius r round p (k outermost, then j,
 // then i); visit returns false to stop. Returns false when the ball leaves the map (nothing
 // visited) or visit stopped, true when every such voxel was visited.
@@ -102,15 +114,8 @@ bool forEachVoxelInBall(const Eigen::Vector3d& p, double r, double resolution_m,
   for (std::int32_t k = lo->k; k <= hi->k; ++k)
     for (std::int32_t j = lo->j; j <= hi->j; ++j)
       for (std::int32_t i = lo->i; i <= hi->i; ++i) {
-        // Distance from p to the voxel's box.
-        double d2 = 0;
-        const std::int32_t idx[3] = {i, j, k};
-        for (int a = 0; a < 3; ++a) {
-          const double l = idx[a] * resolution_m, h = (idx[a] + 1) * resolution_m;
-          const double d = p[a] < l ? l - p[a] : (p[a] > h ? p[a] - h : 0.0);
-          d2 += d * d;
-        }
-        if (d2 <= r2 && !visit(VoxelIndex{i, j, k})) return false;
+        const VoxelIndex v{i, j, k};
+        if (boxDistanceSq(p, v, resolution_m) <= r2 && !visit(v)) return false;
       }
   return true;
 }

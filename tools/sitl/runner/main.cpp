@@ -347,10 +347,10 @@ int main(int argc, char** argv) {
   const auto counts = sitl::countInspectable(*grid, faces, insp);
   // The same with the planner's margins (the mission's CandidateConfig: band, cone and FOV margins,
   // the FOV's with the capture yaw tolerance; the band shrunk by the capture tolerance at each end
-  // too, cone and FOV by asin(tolerance / nearest distance) more): what a planner that keeps its picture valid from anywhere within the capture
-  // tolerance can reach at best. A voxel inspectable only from a shell thinner than that
-  // (covered_bridge's deck and roof inside, 3 m apart with 1.1 m of clearance each) counts in
-  // inspectable_voxels but not here.
+  // too, cone and FOV by asin(tolerance / nearest distance) more): what a planner that keeps its
+  // picture valid from anywhere within the capture tolerance can reach at best. A voxel inspectable
+  // only from a shell thinner than that (covered_bridge's deck and roof inside, 3 m apart with
+  // 1.1 m of clearance each) counts in inspectable_voxels but not here.
   std::size_t inspectable_with_margin = 0;
   {
     const inspect::CandidateConfig margins = mission::plannerSettingsFromParams(params, 1).candidates;
