@@ -400,6 +400,28 @@ Status CoverSolver::warmStart(std::span<const VertexId> tour) {
   return Status::kOk;
 }
 
+Status CoverSolver::warmStartPartial(std::span<const VertexId> order) {
+  if (instance_ == nullptr) return Status::kNotLoaded;
+  len_ = 0;
+  uncovered_ = m_;
+  std::fill(cnt_.begin(), cnt_.begin() + m_, 0);
+  std::fill(pos_.begin(), pos_.begin() + n_, -1);
+  if (start_ != kNoVertex) insertAfter(0, start_);
+  for (const VertexId v : order) {
+    if (v < 0 || v >= n_ || pos_[static_cast<std::size_t>(v)] >= 0) continue;
+    insertAfter(len_ - 1, v);
+  }
+  repair();
+  cost_ = recomputeCost();
+  std::copy(seq_.begin(), seq_.begin() + len_, acc_seq_.begin());
+  acc_len_ = len_;
+  acc_cost_ = cost_;
+  saveBest();
+  exportBest();
+  has_tour_ = true;
+  return Status::kOk;
+}
+
 Status CoverSolver::updateCost(VertexId from, VertexId to, Cost cost) {
   if (instance_ == nullptr) return Status::kNotLoaded;
   if (from < 0 || from >= n_ || to < 0 || to >= n_) return Status::kInvalidVertex;

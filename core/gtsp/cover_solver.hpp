@@ -31,6 +31,7 @@ class CoverSolver final : public TourSolver {
   explicit CoverSolver(const SolverConfig& config);
   Status load(const Instance& instance) override;
   Status warmStart(std::span<const VertexId> tour) override;
+  Status warmStartPartial(std::span<const VertexId> order) override;
   Status updateCost(VertexId from, VertexId to, Cost cost) override;
   void reseed(std::uint64_t seed) override { rng_.reseed(seed); }
   SolveResult solve(exec::Budget& budget) override;

@@ -85,6 +85,7 @@ class Solver final : public TourSolver {
   // Uses a feasible tour (instance vertex ids, any rotation) as the current and best tour: no
   // later result is worse than it.
   Status warmStart(std::span<const VertexId> tour) override;
+  Status warmStartPartial(std::span<const VertexId>) override { return Status::kWrongModel; }
   // Mirrors Instance::setCost() for the loaded instance (lazy edge evaluation); the best tour
   // keeps its order and is re-costed.
   Status updateCost(VertexId from, VertexId to, Cost cost) override;

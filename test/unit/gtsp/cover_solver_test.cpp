@@ -121,6 +121,52 @@ TEST(GtspCoverSolver, DeterministicWarmStartableAndAllocationFree) {
   EXPECT_EQ(exec::allocationCount(), before);
 }
 
+TEST(GtspCoverSolver, PartialWarmStartKeepsTheOrderAndRepairsTheRest) {
+  // The receding horizon's warm start: what is left of the previous tour, in its order, then
+  // repaired to cover the clusters it does not.
+  const Scene scene = makeScene(40, 100, 15.0, 11);
+  Instance inst(cap(256, 64, 4000));
+  buildCovering(scene, inst);
+  VertexId start = kNoVertex;
+  ASSERT_EQ(inst.addStartVertex(Point3{50, 50, 5}, &start), Status::kOk);
+  ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  CoverSolver solver(config(cap(256, 64, 4000), 3));
+  const VertexId order[] = {7, 3, 7, -1, 90, start, 12, 1000};  // a repeat, out of range, the start
+  EXPECT_EQ(solver.warmStartPartial(order), Status::kNotLoaded);
+  ASSERT_EQ(solver.load(inst), Status::kOk);
+  const std::uint64_t before = exec::allocationCount();
+  ASSERT_EQ(solver.warmStartPartial(order), Status::kOk);
+  EXPECT_EQ(exec::allocationCount(), before);
+  ASSERT_TRUE(solver.hasTour());
+  const std::vector<VertexId> tour(solver.bestTour().begin(), solver.bestTour().end());
+  EXPECT_EQ(inst.checkTour(tour), Status::kOk);
+  EXPECT_NEAR(solver.bestCost(), inst.tourCost(tour), 1e-6);
+  ASSERT_EQ(tour.front(), start);
+  // 7, 3, 90, 12 in that order, each once (repairs may sit between them).
+  std::vector<VertexId> kept;
+  for (const VertexId v : tour) {
+    if (v == 7 || v == 3 || v == 90 || v == 12) kept.push_back(v);
+  }
+  EXPECT_EQ(kept, (std::vector<VertexId>{7, 3, 90, 12}));
+  // Solving goes on from there and never returns anything worse.
+  const double seeded = solver.bestCost();
+  exec::Budget budget = exec::Budget::work(50'000);
+  const SolveResult r = solver.solve(budget);
+  ASSERT_EQ(r.status, Status::kOk);
+  EXPECT_LE(r.cost, seeded + 1e-9);
+  EXPECT_EQ(inst.checkTour(r.tour), Status::kOk);
+  // An empty order is a plain construction from the start.
+  ASSERT_EQ(solver.load(inst), Status::kOk);
+  EXPECT_EQ(solver.warmStartPartial({}), Status::kOk);
+  EXPECT_EQ(inst.checkTour(solver.bestTour()), Status::kOk);
+  // The partition model has no repair that keeps an order.
+  Instance partition(cap(4000, 64));
+  buildPartition(scene, partition);
+  Solver paper(config(cap(4000, 64)));
+  ASSERT_EQ(paper.load(partition), Status::kOk);
+  EXPECT_EQ(paper.warmStartPartial(order), Status::kWrongModel);
+}
+
 TEST(GtspCoverSolver, AVisitCostPrefersFewerStopsThatSeeMore) {
   // Two clusters: each has a private viewpoint on the way (1 m and 2 m out), and one viewpoint a
   // little further covers both. By distance the two private stops win (open path 1 + 1 = 2 m vs
