@@ -171,6 +171,8 @@ constexpr std::array kSchema{
              "Capacity of the GTSP instance (vertices); memory grows with its square."),
     floatParam(GATSBI_PARAM(planner, stop_cost_s), "s", 2.0, 0.0, 60.0,
                "Time one picture stop costs (arrive, settle, trigger); tours trade it against distance."),
+    flagParam(GATSBI_PARAM(planner, warm_start), true,
+              "Each iteration's GTSP solve starts from what is left of the tour being flown (kept in order, repaired), not from scratch."),
     intParam(GATSBI_PARAM(planner, observe_per_voxel), "", 0, 0, 16,
              "Observation stops per BN voxel hidden behind unmapped space: LiDAR looks that map it (0: off)."),
     intParam(GATSBI_PARAM(planner, observe_max_voxels), "", 32, 0, 65536,

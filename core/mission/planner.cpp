@@ -125,6 +125,8 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
   breadcrumbs_.resize(std::max<std::size_t>(settings.breadcrumb_capacity, 2));
   viewpoint_scratch_.resize(static_cast<std::size_t>(capacityFor(settings).max_vertices));
   tour_.reserve(viewpoint_scratch_.size());
+  vertex_keys_.reserve(viewpoint_scratch_.size());
+  warm_order_.reserve(viewpoint_scratch_.size());
   tour_faces_.reserve(viewpoint_scratch_.size() * 8);
   capture_queue_.resize(256);
   served_faces_.reserve(4096);
@@ -357,6 +359,7 @@ void InspectionPlanner::stepBuild() {
   if (r.status == inspect::BuildStatus::kOk && r.clusters > 0) {
     solver_->reseed(settings_.solver.seed + counters_.iterations);
     if (solver_->load(instance_) == gtsp::Status::kOk) {
+      warmStartFromTour();
       solve_work_ = 0;
       stage_ = Stage::kSolve;
       return;
@@ -368,6 +371,40 @@ void InspectionPlanner::stepBuild() {
   // Nothing with a viewpoint: explore (the frontier search decides whether the mission is over).
   stage_ = Stage::kFrontier;
   if (!iterations_.empty()) iterations_.back().frontier = true;
+}
+
+void InspectionPlanner::warmStartFromTour() {
+  if (!settings_.warm_start) return;
+  // The stop being flown to (the vehicle gets there whatever this iteration decides), then the
+  // stops not served yet, each as the new instance's vertex at the same position whose camera axis
+  // is closest to the old one.
+  std::size_t first = tour_next_;
+  if (!leg_wanted_ && first > 0 && first <= tour_.size() && tour_[first - 1].position_enu_m == pending_leg_.stop.position_enu_m) --first;
+  if (first >= tour_.size()) return;
+  vertex_keys_.clear();
+  const gtsp::VertexId n = instance_.vertexCount();
+  for (gtsp::VertexId v = 0; v < n && vertex_keys_.size() < vertex_keys_.capacity(); ++v) {
+    const auto vp = builder_.viewpoint(v);
+    if (vp && vp->position_key != 0) vertex_keys_.emplace_back(vp->position_key, v);
+  }
+  std::sort(vertex_keys_.begin(), vertex_keys_.end());
+  warm_order_.clear();
+  for (std::size_t i = first; i < tour_.size() && warm_order_.size() < warm_order_.capacity(); ++i) {
+    const TourStop& s = tour_[i];
+    auto it = std::lower_bound(vertex_keys_.begin(), vertex_keys_.end(), std::make_pair(s.key, gtsp::VertexId{-1}));
+    gtsp::VertexId best = gtsp::kNoVertex;
+    double best_dot = -2.0;
+    for (; it != vertex_keys_.end() && it->first == s.key; ++it) {
+      const auto vp = builder_.viewpoint(it->second);
+      const double dot = vp->pose.axis_enu.dot(s.pose.axis_enu);
+      if (dot > best_dot) {
+        best_dot = dot;
+        best = it->second;
+      }
+    }
+    if (best != gtsp::kNoVertex) warm_order_.push_back(best);
+  }
+  if (!warm_order_.empty() && solver_->warmStartPartial(warm_order_) == gtsp::Status::kOk) ++counters_.warm_starts;
 }
 
 bool InspectionPlanner::prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds, bool around_tour) {

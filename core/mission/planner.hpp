@@ -58,6 +58,10 @@ struct PlannerSettings {
   inspect::Reduction reduction = inspect::Reduction::kCovering;
   std::int32_t max_gtsp_vertices = 3000;
   double stop_cost_m = 0.0;           // one picture stop in metres of flight (BuildConfig::visit_cost_m)
+  // Each iteration's solve starts from the stops of the current tour not flown yet (the one being
+  // flown to first), kept in order and repaired (TourSolver::warmStartPartial), instead of a
+  // construction from scratch: the receding horizon then keeps its course between iterations.
+  bool warm_start = true;
   gtsp::SolverConfig solver;          // capacity filled in from max_gtsp_vertices
   motion::PlannerConfig legs;         // RRT* + shortcut per leg
   motion::CheckerConfig checker;
@@ -136,6 +140,7 @@ struct PlannerCounters {
   std::uint64_t viewpoints_skipped = 0;   // already inspected when their turn came
   std::uint64_t blacklisted = 0;
   std::uint64_t lazy_updates = 0;         // edges whose cost the lazy evaluation replaced
+  std::uint64_t warm_starts = 0;          // iterations whose solve started from the previous tour
   std::uint64_t frontier_targets_tried = 0;
   std::uint64_t snapshot_failures = 0;
   std::uint64_t captures = 0;
@@ -222,6 +227,7 @@ class InspectionPlanner final : public LegSource {
   void beginIteration(bool frontier);
   void stepBuild();
   void loadTour();  // the solver's best tour as stops
+  void warmStartFromTour();  // the new instance's solve starts from what is left of the flown tour
   void stepSnapshot();
   void stepLazy(exec::Budget& budget);
   void stepTourLeg(exec::Budget& budget);
@@ -281,6 +287,8 @@ class InspectionPlanner final : public LegSource {
   std::vector<inspect::FaceRef> tour_faces_;  // the faces each stop is planned to inspect
   std::size_t tour_next_ = 0;
   std::vector<inspect::Viewpoint> viewpoint_scratch_;
+  std::vector<std::pair<inspect::PositionKey, gtsp::VertexId>> vertex_keys_;  // warm start: the instance's vertices by position
+  std::vector<gtsp::VertexId> warm_order_;
   std::vector<inspect::Capture> capture_queue_;
   std::size_t capture_n_ = 0;
   std::vector<map::InfraVoxel> infra_scratch_;

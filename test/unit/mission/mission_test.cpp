@@ -277,6 +277,48 @@ TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClear
 // The GTSP solve counts edge evaluations; the executive's budget counts coarser units. With
 // gtsp_units_per_work_unit = 32 a frame's budget buys 32 times as many evaluations, so the same
 // solve spans a 32nd of the frames, and each frame is charged about its budget, not 32 times it.
+// A leg in flight when the replanning period ends: the next iteration's solve starts from what is
+// left of the tour (TourSolver::warmStartPartial), counted in warm_starts; with the setting off it
+// is built from scratch.
+std::uint64_t warmStartsOverTwoIterations(bool warm_start, std::int32_t& iterations) {
+  const auto m = inspect::test::mapWallScene(1.0);
+  PlannerSettings s;
+  s.candidates.resolution_m = 1.0;
+  s.candidates.camera.mount = inspect::Mount::kGimbal;
+  s.candidates.max_voxels = 1024;
+  s.max_gtsp_vertices = 1000;
+  s.gtsp_work_units = 200'000;
+  s.replan_period_s = 1.0;
+  s.warm_start = warm_start;
+  InspectionPlanner p(s, *m);
+  VehicleView v;
+  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
+  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
+  v.position_enu_m = v.takeoff_enu_m;
+  Leg leg;
+  bool in_flight = false;
+  for (int frame = 0; frame < 5'000 && p.iterations().size() < 3; ++frame) {
+    v.t_s = frame * 0.01;
+    p.observe(v);
+    // The first leg is taken and never finished: the vehicle is on its way when the period ends.
+    if (!in_flight && p.nextLeg(v, leg) == LegRequest::kLeg) in_flight = true;
+    exec::Budget b = exec::Budget::work(200'000);
+    p.step(b);
+    if (p.iterations().size() == 2 && p.stage() == Stage::kTour) break;
+  }
+  iterations = static_cast<std::int32_t>(p.iterations().size());
+  EXPECT_TRUE(in_flight);
+  return p.counters().warm_starts;
+}
+
+TEST(InspectionPlanner, ReplansFromWhatIsLeftOfTheTourItIsFlying) {
+  std::int32_t iterations = 0;
+  EXPECT_EQ(warmStartsOverTwoIterations(true, iterations), 1u);
+  EXPECT_EQ(iterations, 2);
+  EXPECT_EQ(warmStartsOverTwoIterations(false, iterations), 0u);
+  EXPECT_EQ(iterations, 2);
+}
+
 std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged) {
   const auto m = inspect::test::mapWallScene(1.0);
   PlannerSettings s;
