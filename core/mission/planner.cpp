@@ -430,7 +430,10 @@ bool InspectionPlanner::prepareSnapshot(const Eigen::Vector3d& a, const Eigen::V
   // Shrink (around the pair's midpoint) until it fits the checker's capacity.
   for (int attempt = 0; attempt < 8; ++attempt) {
     const motion::CheckerStatus s = checker_.prepare(occupancy_, box);
-    if (s == motion::CheckerStatus::kOk) return true;
+    if (s == motion::CheckerStatus::kOk) {
+      snapshot_t_s_ = vehicle_.t_s;
+      return true;
+    }
     if (s != motion::CheckerStatus::kRegionTooLarge) break;
     const motion::Vec3 mid = (box.min_m + box.max_m) * 0.5;
     const motion::Vec3 half = (box.max_m - box.min_m) * 0.5 * 0.8;
@@ -526,13 +529,18 @@ bool InspectionPlanner::stopStillUseful(const TourStop& s) const {
 bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& budget) {
   const Eigen::Vector3d start = vehicle_.position_enu_m;
   motion::PlanStatus failure = motion::PlanStatus::kStartInCollision;  // if no attempt gets to plan
+  bool fresh_made = false;
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool inside = checker_.prepared() && checker_.bounds().contains(toMotion(start)) && checker_.bounds().contains(toMotion(goal));
-    if (attempt == 1 || !inside) {
-      // Around this leg only: the iteration's snapshot (round the whole tour) did not hold it, and
-      // re-making that one per leg, on a large scene shrunk again each time, cost most of an
-      // iteration (inspection_world: 0.87 s of legs in one).
+    const bool young = vehicle_.t_s - snapshot_t_s_ <= settings_.snapshot_max_age_s;
+    if (attempt == 1 && fresh_made) break;  // the first attempt already had a fresh one
+    if (attempt == 1 || !inside || !young) {
+      // Around this leg only: the iteration's snapshot (round the whole tour) is too old or did
+      // not hold it, and re-making that one per leg, on a large scene shrunk again each time, cost
+      // most of an iteration (inspection_world: 0.87 s of legs in one).
       if (!prepareSnapshot(start, goal, false, false)) return false;
+      fresh_made = true;
+      ++counters_.leg_snapshots;
     }
     const std::optional<motion::Vec3> from = escapePoint(checker_, toMotion(start));
     if (!from) continue;  // boxed in by the snapshot: a fresh one may see more

@@ -80,6 +80,10 @@ struct PlannerSettings {
   double geofence_max_altitude_m = 50.0;
   double ground_z_m = 0.0;
   double snapshot_margin_m = 12.0;   // collision snapshot: box of vehicle + tour, grown by this
+  // A leg is planned against a collision snapshot at most this old, else against a fresh one round
+  // the leg: the map grows while the vehicle flies, and a stop planned before a roof was seen can
+  // lie inside it by the time it is served.
+  double snapshot_max_age_s = 0.5;
   double max_duration_s = 3600.0;
   double frontier_min_m = 3.0;       // distance band of a frontier viewpoint to its target
   double frontier_max_m = 8.0;
@@ -140,6 +144,7 @@ struct PlannerCounters {
   std::uint64_t viewpoints_skipped = 0;   // already inspected when their turn came
   std::uint64_t blacklisted = 0;
   std::uint64_t lazy_updates = 0;         // edges whose cost the lazy evaluation replaced
+  std::uint64_t leg_snapshots = 0;        // collision snapshots made for a leg (the iteration's too old or too small)
   std::uint64_t warm_starts = 0;          // iterations whose solve started from the previous tour
   std::uint64_t frontier_targets_tried = 0;
   std::uint64_t snapshot_failures = 0;
@@ -273,6 +278,7 @@ class InspectionPlanner final : public LegSource {
   bool leg_ready_ = false;
   bool home_reached_ = false;
   bool going_home_ = false;
+  double snapshot_t_s_ = -1e300;  // sim time the collision snapshot was prepared
   Leg pending_leg_;
   VehicleView vehicle_;
   bool have_vehicle_ = false;

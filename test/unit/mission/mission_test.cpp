@@ -277,6 +277,70 @@ TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClear
 // The GTSP solve counts edge evaluations; the executive's budget counts coarser units. With
 // gtsp_units_per_work_unit = 32 a frame's budget buys 32 times as many evaluations, so the same
 // solve spans a 32nd of the frames, and each frame is charged about its budget, not 32 times it.
+// A wall appears across the room after the first leg (the LiDAR sees it as the vehicle flies
+// on). Legs are planned against the map as it is when they are served: none crosses it. With an
+// unlimited snapshot age (the old rule: the iteration's snapshot serves every leg of its tour) the
+// same flight crosses it, which shows the test can fail.
+int legsThroughANewWall(double snapshot_max_age_s) {
+  RetreatRig r;
+  r.s.leg_work_units = 50'000;
+  r.s.legs.rrt.try_direct = true;
+  r.s.replan_period_s = 1000.0;  // one iteration: its tour is served leg by leg
+  r.s.snapshot_max_age_s = snapshot_max_age_s;
+  r.p = std::make_unique<InspectionPlanner>(r.s, *r.m);
+  r.p->observe(r.v);
+  Leg leg;
+  bool wall = false;
+  double lo_y = 0.0, hi_y = 0.0, side = 1.0;
+  int crossing = 0, after = 0;
+  for (int frame = 0; frame < 20'000 && after < 12 && r.p->stage() != Stage::kFinished; ++frame) {
+    r.v.t_s += 0.01;
+    exec::Budget b = exec::Budget::work(2'000'000);
+    r.p->step(b);
+    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
+    if (wall) {
+      ++after;
+      for (std::int32_t i = 0; i < leg.point_count; ++i) {
+        const double y = leg.points_enu_m[i].y();
+        if (side > 0.0 ? y > lo_y : y < hi_y) {
+          ++crossing;
+          break;
+        }
+      }
+    }
+    for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
+    if (!wall && leg.stop.capture) {
+      // Across the room, 2.2 m to the side of the vehicle that has more of the wall to inspect, 1 m thick.
+      const double y = r.v.position_enu_m.y();
+      side = y <= 0.0 ? 1.0 : -1.0;
+      lo_y = side > 0 ? y + 2.2 : y - 3.2;
+      hi_y = lo_y + 1.0;
+      const std::vector<map::test::SceneBox> scene = {{{-4.1, lo_y, 0.0}, {14.1, hi_y, 10.1}, false}};
+      std::mt19937 rng(3);
+      for (int scan = 0; scan < 4; ++scan) {  // space seen free before takes a few scans to turn
+        r.m->integrateScan(map::test::randomScan(scene, true, r.v.position_enu_m, 60000, 60.0, rng).input());
+      }
+      for (double x = -3.5; x < 14.0; x += 1.0) {
+        for (double z = 0.5; z < 10.0; z += 1.0) {
+          const auto v = map::indexAt(Eigen::Vector3d(x, side > 0 ? lo_y + 0.05 : hi_y - 0.05, z), 1.0);
+          const map::Label l = v ? r.m->label(*v) : map::Label::kUnknown;
+          EXPECT_TRUE(l != map::Label::kFree && l != map::Label::kUnknown) << "the new wall is mapped at " << x << " " << z;
+        }
+      }
+      r.v.t_s += 1.0;  // older than any snapshot age below
+      r.p->observe(r.v);
+      wall = true;
+    }
+  }
+  EXPECT_TRUE(wall);
+  return crossing;
+}
+
+TEST(InspectionPlanner, PlansEachLegAgainstTheMapAsItIsWhenServed) {
+  EXPECT_GT(legsThroughANewWall(1e9), 0) << "the stale snapshot lets legs through the new wall";
+  EXPECT_EQ(legsThroughANewWall(0.5), 0);
+}
+
 // A leg in flight when the replanning period ends: the next iteration's solve starts from what is
 // left of the tour (TourSolver::warmStartPartial), counted in warm_starts; with the setting off it
 // is built from scratch.
