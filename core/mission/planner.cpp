@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 
 namespace gatsbi::mission {
 namespace {
@@ -66,6 +67,46 @@ std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker,
     }
   }
   return std::nullopt;
+}
+
+std::optional<Eigen::Vector3d> frontierVantage(const map::SemanticMap& map, const map::VoxelIndex& cell, const Eigen::Vector3d& prefer,
+                                               const Eigen::Vector3d& vehicle_enu_m, const FrontierLook& look, exec::Budget& budget) {
+  // The 26 lattice directions see a cell level or from 45 degrees up; the shallow ones (16
+  // azimuths at half and all of max_elevation_rad, from above) keep it inside an upright LiDAR's
+  // vertical field. A cell under an overhang, next to the ground, is seen only from those
+  // (meshFlat: the lower row of a wall that no beam had hit).
+  constexpr int kAzimuths = 16;
+  Eigen::Vector3d dirs[std::size(kDirections.d) + 2 * kAzimuths];
+  std::size_t n = 0;
+  for (const Eigen::Vector3d& d : kDirections.d) dirs[n++] = d;
+  for (int a = 0; a < kAzimuths && look.max_elevation_rad > 0.0; ++a) {
+    const double th = a * (2.0 * 3.14159265358979323846 / kAzimuths);
+    for (const double f : {0.5, 1.0}) {
+      const double el = look.max_elevation_rad * f;
+      dirs[n++] = Eigen::Vector3d(std::cos(el) * std::cos(th), std::cos(el) * std::sin(th), std::sin(el));
+    }
+  }
+  const double r = map.resolutionM();
+  const Eigen::Vector3d target = map::centerOf(cell, r);
+  std::optional<Eigen::Vector3d> best;
+  double best_score = 1e300;
+  for (double d = look.min_m; d <= look.max_m + 1e-9; d += 2.5) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Vector3d p = target + dirs[k] * d;
+      if ((p.array() < look.bounds_min_enu_m.array()).any() || (p.array() > look.bounds_max_enu_m.array()).any()) continue;
+      if (p.z() < look.bounds_min_enu_m.z() + look.clearance_m) continue;
+      if (!map::indexAt(p, r)) continue;
+      if (!map.isKnownFree(p, look.clearance_m)) continue;
+      if (!map.lineOfSight(p, target, cell)) continue;
+      const double score = (p - vehicle_enu_m).norm() - 2.0 * dirs[k].dot(prefer);
+      if (score < best_score) {
+        best_score = score;
+        best = p;
+      }
+    }
+    budget.charge(n * 8);
+  }
+  return best;
 }
 
 motion::LegPlan EscapingLegPlanner::planLeg(const motion::Vec3& from_m, const motion::Vec3& to_m, exec::Budget& budget) {
@@ -834,26 +875,17 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
     ++counters_.frontier_targets_tried;
     const Eigen::Vector3d target = map::centerOf(tg.cell, r);
     // Look at the cell from known free space, preferring the side the surface faces.
-    Eigen::Vector3d prefer = tg.face >= 0 ? inspect::faceNormal(static_cast<map::Face>(tg.face)) : Eigen::Vector3d::UnitZ();
-    Eigen::Vector3d best = Eigen::Vector3d::Zero();
-    double best_score = 1e300;
-    for (double d = settings_.frontier_min_m; d <= settings_.frontier_max_m + 1e-9; d += 2.5) {
-      for (const Eigen::Vector3d& dir : kDirections.d) {
-        const Eigen::Vector3d p = target + dir * d;
-        if (!inBounds(p) || p.z() < bounds_min_enu_m_.z() + clearance) continue;
-        const auto pi = map::indexAt(p, r);
-        if (!pi) continue;
-        if (!map_.isKnownFree(p, clearance)) continue;
-        if (!map_.lineOfSight(p, target, tg.cell)) continue;
-        const double score = (p - vehicle_.position_enu_m).norm() - 2.0 * dir.dot(prefer);
-        if (score < best_score) {
-          best_score = score;
-          best = p;
-        }
-      }
-      budget.charge(26 * 8);
-    }
-    if (best_score >= 1e299) continue;  // not visible from mapped free space yet: maybe later
+    const Eigen::Vector3d prefer = tg.face >= 0 ? inspect::faceNormal(static_cast<map::Face>(tg.face)) : Eigen::Vector3d::UnitZ();
+    FrontierLook from;
+    from.min_m = settings_.frontier_min_m;
+    from.max_m = settings_.frontier_max_m;
+    from.clearance_m = clearance;
+    from.max_elevation_rad = settings_.candidates.observe_max_elevation_rad;
+    from.bounds_min_enu_m = bounds_min_enu_m_;
+    from.bounds_max_enu_m = bounds_max_enu_m_;
+    const std::optional<Eigen::Vector3d> vantage = frontierVantage(map_, tg.cell, prefer, vehicle_.position_enu_m, from, budget);
+    if (!vantage) continue;  // not visible from mapped free space yet: maybe later
+    const Eigen::Vector3d best = *vantage;
     ++plans;
     if (!planLegTo(best, budget)) {
       frontier_tried_.insert(inspect::positionKey(tg.cell));  // unreachable: do not try again

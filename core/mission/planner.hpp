@@ -186,6 +186,20 @@ class EscapingLegPlanner final : public motion::LegPlanner {
 // free; nullopt when there is none. p itself when it is free.
 std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m = 1.5);
 
+// Where to look at a frontier cell from (an unknown cell beside the structure): a point of known
+// free space (clearance_m) min_m..max_m from it, in steps of 2.5 m, inside the bounds, with a line
+// of sight to it; the nearest to the vehicle, favouring the `prefer` side. nullopt: none yet.
+struct FrontierLook {
+  double min_m = 3.0;
+  double max_m = 8.0;
+  double clearance_m = 1.1;
+  double max_elevation_rad = 0.0;  // shallow looks from above, inside the LiDAR's field (0: only the 26 lattice directions)
+  Eigen::Vector3d bounds_min_enu_m = Eigen::Vector3d::Constant(-1e9);
+  Eigen::Vector3d bounds_max_enu_m = Eigen::Vector3d::Constant(1e9);
+};
+std::optional<Eigen::Vector3d> frontierVantage(const map::SemanticMap& map, const map::VoxelIndex& cell, const Eigen::Vector3d& prefer,
+                                               const Eigen::Vector3d& vehicle_enu_m, const FrontierLook& look, exec::Budget& budget);
+
 class InspectionPlanner final : public LegSource {
  public:
   // wall_clock may be null (no compute timing).

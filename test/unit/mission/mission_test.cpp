@@ -180,16 +180,22 @@ TEST(InspectionPlanner, LooksRoundBeforeItGivesUpOnAnUnseenWorld) {
   EXPECT_EQ(p.finishReason(), "no infrastructure found and no frontier left");
 }
 
+// The planner over inspect::test::mapWallScene(1.0): a gimbal, room for the whole scene.
+PlannerSettings wallSceneSettings() {
+  PlannerSettings s;
+  s.candidates.resolution_m = 1.0;
+  s.candidates.camera.mount = inspect::Mount::kGimbal;
+  s.candidates.max_voxels = 1024;
+  s.max_gtsp_vertices = 1000;
+  return s;
+}
+
 // A mapped room with an infrastructure wall. Leg plans get one work unit (and no straight-line
 // shortcut), so leg plans run out of budget (a few near ones still succeed, and the lazy
 // evaluation plans with its own budget): as if the vehicle sat in a pocket the sampler cannot
 // leave. After stuck_failures of them it flies back along its own track.
 struct RetreatRig {
-  RetreatRig() : m(inspect::test::mapWallScene(1.0)) {
-    s.candidates.resolution_m = 1.0;
-    s.candidates.camera.mount = inspect::Mount::kGimbal;
-    s.candidates.max_voxels = 1024;
-    s.max_gtsp_vertices = 1000;
+  RetreatRig() : m(inspect::test::mapWallScene(1.0)), s(wallSceneSettings()) {
     s.gtsp_work_units = 200'000;
     s.legs.rrt.try_direct = false;
     s.leg_work_units = 1;
@@ -277,6 +283,47 @@ TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClear
 // The GTSP solve counts edge evaluations; the executive's budget counts coarser units. With
 // gtsp_units_per_work_unit = 32 a frame's budget buys 32 times as many evaluations, so the same
 // solve spans a 32nd of the frames, and each frame is charged about its budget, not 32 times it.
+// A cell under an overhang, next to the ground (meshFlat: a wall's lower row no beam had hit, under
+// the row above): the 26 lattice directions see it level (the clearance meets the ground) or from
+// 35-45 degrees up (the overhang is in the way). Shallow looks inside the LiDAR's vertical field
+// see it.
+TEST(FrontierVantage, LooksUnderAnOverhangFromAShallowAngle) {
+  map::MapConfig mc;
+  mc.resolution_m = 1.0;
+  mc.memory_mib = 32;
+  map::SemanticMap m(mc);
+  // A slab 2-2.9 m up whose front edge (y = -7.6) overhangs a recess; the body behind from y = -6.
+  const std::vector<map::test::SceneBox> scene = {{{-3.0, -7.6, 2.0}, {3.0, -3.0, 2.9}, true},
+                                                  {{-3.0, -6.0, 0.0}, {3.0, -3.0, 2.0}, true}};
+  std::mt19937 rng(5);
+  // Seen from just in front of the edge and above: no beam gets under the overhang.
+  for (const Eigen::Vector3d& o : {Eigen::Vector3d(0.0, -8.7, 7.0), Eigen::Vector3d(-2.0, -8.7, 7.0), Eigen::Vector3d(2.0, -8.7, 7.0),
+                                  Eigen::Vector3d(0.0, -8.7, 5.0)}) {
+    for (int scan = 0; scan < 2; ++scan) m.integrateScan(map::test::randomScan(scene, true, o, 60000, 40.0, rng).input());
+  }
+  const map::VoxelIndex cell{0, -7, 1};
+  ASSERT_EQ(m.label(cell), map::Label::kUnknown);
+  ASSERT_EQ(m.label(map::VoxelIndex{0, -8, 1}), map::Label::kFree);
+  ASSERT_TRUE(map::test::occupiedLabel(m.label(map::VoxelIndex{0, -8, 2}))) << "the overhang";
+  FrontierLook look;
+  look.clearance_m = 1.1;
+  look.bounds_min_enu_m = Eigen::Vector3d(-30.0, -30.0, 0.0);
+  look.bounds_max_enu_m = Eigen::Vector3d(30.0, 30.0, 20.0);
+  const Eigen::Vector3d prefer(0.0, -1.0, 0.0), vehicle(0.0, -12.0, 3.0);
+  exec::Budget b = exec::Budget::work(1'000'000);
+  look.max_elevation_rad = 0.0;  // the lattice directions only
+  EXPECT_FALSE(frontierVantage(m, cell, prefer, vehicle, look, b).has_value());
+  look.max_elevation_rad = 10.0 * M_PI / 180.0;
+  const std::optional<Eigen::Vector3d> p = frontierVantage(m, cell, prefer, vehicle, look, b);
+  ASSERT_TRUE(p.has_value());
+  const Eigen::Vector3d target = map::centerOf(cell, 1.0), d = *p - target;
+  EXPECT_LE(std::atan2(d.z(), std::hypot(d.x(), d.y())), look.max_elevation_rad + 1e-9) << "inside the LiDAR's field";
+  EXPECT_GT(d.z(), 0.0);
+  EXPECT_TRUE(m.isKnownFree(*p, look.clearance_m));
+  EXPECT_TRUE(m.lineOfSight(*p, target, cell));
+  EXPECT_GT(b.workUsed(), 0u);
+}
+
 // A wall appears across the room after the first leg (the LiDAR sees it as the vehicle flies
 // on). Legs are planned against the map as it is when they are served: none crosses it. With an
 // unlimited snapshot age (the old rule: the iteration's snapshot serves every leg of its tour) the
@@ -346,11 +393,7 @@ TEST(InspectionPlanner, PlansEachLegAgainstTheMapAsItIsWhenServed) {
 // is built from scratch.
 std::uint64_t warmStartsOverTwoIterations(bool warm_start, std::int32_t& iterations) {
   const auto m = inspect::test::mapWallScene(1.0);
-  PlannerSettings s;
-  s.candidates.resolution_m = 1.0;
-  s.candidates.camera.mount = inspect::Mount::kGimbal;
-  s.candidates.max_voxels = 1024;
-  s.max_gtsp_vertices = 1000;
+  PlannerSettings s = wallSceneSettings();
   s.gtsp_work_units = 200'000;
   s.replan_period_s = 1.0;
   s.warm_start = warm_start;
@@ -385,11 +428,7 @@ TEST(InspectionPlanner, ReplansFromWhatIsLeftOfTheTourItIsFlying) {
 
 std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged) {
   const auto m = inspect::test::mapWallScene(1.0);
-  PlannerSettings s;
-  s.candidates.resolution_m = 1.0;
-  s.candidates.camera.mount = inspect::Mount::kGimbal;
-  s.candidates.max_voxels = 1024;
-  s.max_gtsp_vertices = 1000;
+  PlannerSettings s = wallSceneSettings();
   s.gtsp_units_per_work_unit = per;
   s.gtsp_work_units = 640'000;
   InspectionPlanner p(s, *m);
