@@ -385,33 +385,27 @@ Status CoverSolver::warmStart(std::span<const VertexId> tour) {
   if (instance_ == nullptr) return Status::kNotLoaded;
   if (tour.empty() || tour.size() > static_cast<std::size_t>(n_)) return Status::kInvalidTour;
   if (instance_->checkTour(tour) != Status::kOk) return Status::kInvalidTour;
-  len_ = 0;
-  uncovered_ = m_;
-  std::fill(cnt_.begin(), cnt_.begin() + m_, 0);
-  std::fill(pos_.begin(), pos_.begin() + n_, -1);
-  for (VertexId v : tour) insertAfter(len_ - 1, v);
-  cost_ = recomputeCost();
-  std::copy(seq_.begin(), seq_.begin() + len_, acc_seq_.begin());
-  acc_len_ = len_;
-  acc_cost_ = cost_;
-  saveBest();
-  exportBest();
-  has_tour_ = true;
+  seed(tour, false);
   return Status::kOk;
 }
 
 Status CoverSolver::warmStartPartial(std::span<const VertexId> order) {
   if (instance_ == nullptr) return Status::kNotLoaded;
+  seed(order, true);
+  return Status::kOk;
+}
+
+void CoverSolver::seed(std::span<const VertexId> order, bool partial) {
   len_ = 0;
   uncovered_ = m_;
   std::fill(cnt_.begin(), cnt_.begin() + m_, 0);
   std::fill(pos_.begin(), pos_.begin() + n_, -1);
-  if (start_ != kNoVertex) insertAfter(0, start_);
+  if (partial && start_ != kNoVertex) insertAfter(0, start_);
   for (const VertexId v : order) {
     if (v < 0 || v >= n_ || pos_[static_cast<std::size_t>(v)] >= 0) continue;
     insertAfter(len_ - 1, v);
   }
-  repair();
+  if (partial) repair();
   cost_ = recomputeCost();
   std::copy(seq_.begin(), seq_.begin() + len_, acc_seq_.begin());
   acc_len_ = len_;
@@ -419,7 +413,6 @@ Status CoverSolver::warmStartPartial(std::span<const VertexId> order) {
   saveBest();
   exportBest();
   has_tour_ = true;
-  return Status::kOk;
 }
 
 Status CoverSolver::updateCost(VertexId from, VertexId to, Cost cost) {
@@ -462,20 +455,7 @@ SolveResult CoverSolver::solve(exec::Budget& budget) {
   charged_ = work_;
   const bool had_tour = has_tour_;
   const double best_at_start = best_cost_;
-  if (!has_tour_) {
-    len_ = 0;
-    uncovered_ = m_;
-    std::fill(cnt_.begin(), cnt_.begin() + m_, 0);
-    std::fill(pos_.begin(), pos_.begin() + n_, -1);
-    if (start_ != kNoVertex) insertAfter(0, start_);
-    repair();
-    cost_ = recomputeCost();
-    std::copy(seq_.begin(), seq_.begin() + len_, acc_seq_.begin());
-    acc_len_ = len_;
-    acc_cost_ = cost_;
-    saveBest();
-    has_tour_ = true;
-  }
+  if (!has_tour_) seed({}, true);  // construction: the start, repaired
   poll();
   localSearch();
   if (cost_ < best_cost_ - eps_) saveBest();

@@ -55,6 +55,9 @@ class CoverSolver final : public TourSolver {
   void insertAfter(std::int32_t p, std::int32_t v);
   void removeAt(std::int32_t p);
   void repair();
+  // The current, accepted and best tour: `order` (repeats and ids out of range skipped); partial:
+  // after the start vertex, then repaired to cover every cluster.
+  void seed(std::span<const VertexId> order, bool partial);
   bool dropPass();
   bool replacePass();
   bool twoOptPass();
