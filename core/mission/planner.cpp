@@ -432,6 +432,10 @@ void InspectionPlanner::warmStartFromTour() {
   warm_order_.clear();
   for (std::size_t i = first; i < tour_.size() && warm_order_.size() < warm_order_.capacity(); ++i) {
     const TourStop& s = tour_[i];
+    if (struck_.contains(s.key)) {  // its leg failed once: the solve decides afresh where it goes
+      ++counters_.warm_struck_left_out;
+      continue;
+    }
     auto it = std::lower_bound(vertex_keys_.begin(), vertex_keys_.end(), std::make_pair(s.key, gtsp::VertexId{-1}));
     gtsp::VertexId best = gtsp::kNoVertex;
     double best_dot = -2.0;

@@ -146,6 +146,7 @@ struct PlannerCounters {
   std::uint64_t lazy_updates = 0;         // edges whose cost the lazy evaluation replaced
   std::uint64_t leg_snapshots = 0;        // collision snapshots made for a leg (the iteration's too old or too small)
   std::uint64_t warm_starts = 0;          // iterations whose solve started from the previous tour
+  std::uint64_t warm_struck_left_out = 0; // stops left out of that seed: their leg had failed once (budget_strikes)
   std::uint64_t frontier_targets_tried = 0;
   std::uint64_t snapshot_failures = 0;
   std::uint64_t captures = 0;
