@@ -342,7 +342,10 @@ int main(int argc, char** argv) {
   if (!grid) return fail2("scene '" + scene_arg + "': " + grid.error());
   const auto faces = grid->exposedFaces();
   if (faces.empty()) return fail2("scene '" + scene_arg + "': no exposed infrastructure face");
-  const double clearance_m = params.vehicle.radius_m + params.vehicle.safety_margin_m;
+  // The mission's own candidate settings: the clearance its viewpoints keep (vehicle radius +
+  // safety margin) and, below, its margins.
+  const inspect::CandidateConfig planner_candidates = mission::plannerSettingsFromParams(params, 1).candidates;
+  const double clearance_m = planner_candidates.clearance_m;
   const auto insp = sitl::computeInspectable(*grid, faces, {.view = view, .clearance_m = clearance_m});
   const auto counts = sitl::countInspectable(*grid, faces, insp);
   // The same with the planner's margins (the mission's CandidateConfig: band, cone and FOV margins,
@@ -353,7 +356,7 @@ int main(int argc, char** argv) {
   // 1.1 m of clearance each) counts in inspectable_voxels but not here.
   std::size_t inspectable_with_margin = 0;
   {
-    const inspect::CandidateConfig margins = mission::plannerSettingsFromParams(params, 1).candidates;
+    const inspect::CandidateConfig& margins = planner_candidates;
     sitl::ViewParams tight = view;
     const double tol_m = params.mission.capture_tolerance_m;
     tight.min_m += margins.margin_distance_m + tol_m;
