@@ -415,7 +415,8 @@ void InspectionPlanner::stepBuild() {
 }
 
 void InspectionPlanner::warmStartFromTour() {
-  if (!settings_.warm_start) return;
+  // Only the covering solver repairs a partial order (the paper's reduction would answer kWrongModel).
+  if (!settings_.warm_start || settings_.reduction != inspect::Reduction::kCovering) return;
   // The stop being flown to (the vehicle gets there whatever this iteration decides), then the
   // stops not served yet, each as the new instance's vertex at the same position whose camera axis
   // is closest to the old one.
