@@ -173,6 +173,8 @@ constexpr std::array kSchema{
                "Time one picture stop costs (arrive, settle, trigger); tours trade it against distance."),
     flagParam(GATSBI_PARAM(planner, warm_start), true,
               "Each iteration's GTSP solve starts from what is left of the tour being flown (kept in order, repaired), not from scratch."),
+    floatParam(GATSBI_PARAM(planner, leg_check_period_s), "s", 0.25, 0.0, 10.0,
+               "In flight, the leg being flown is checked this often against the map as it grows: structure mapped within the clearance of its next 20 m stops the vehicle and replans (0: off)."),
     intParam(GATSBI_PARAM(planner, observe_per_voxel), "", 0, 0, 16,
              "Observation stops per BN voxel hidden behind unmapped space: LiDAR looks that map it (0: off)."),
     intParam(GATSBI_PARAM(planner, observe_max_voxels), "", 32, 0, 65536,

@@ -138,6 +138,7 @@ struct Params {
     std::uint32_t max_gtsp_vertices = 0;
     double stop_cost_s = 0.0;
     bool warm_start = false;
+    double leg_check_period_s = 0.0;
     std::uint32_t observe_per_voxel = 0;
     std::uint32_t observe_max_voxels = 0;
     double observe_max_elevation_deg = 0.0;

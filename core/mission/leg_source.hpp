@@ -9,7 +9,11 @@
 //     (a source that has already brought the vehicle home says so in homeReached()).
 //   - on arrival at a stop with capture set, once settled, the executive triggers the camera and
 //     calls onCapture() with the pose it took the picture from.
-//   - onLegAborted() when a leg could not be flown (link trouble, timeout); the source replans.
+//   - while a leg is flown, legBlocked() every step: true when the source has found structure
+//     mapped across the rest of the leg since it was planned. The executive stops where the
+//     vehicle is and calls onLegAborted().
+//   - onLegAborted() when a leg could not be flown (link trouble, timeout, blocked); the source
+//     replans.
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -45,6 +49,7 @@ class LegSource {
   virtual LegRequest nextLeg(const VehicleView& vehicle, Leg& out) = 0;
   virtual void onCapture(const CaptureReport& capture) = 0;
   virtual void onLegAborted(const VehicleView& vehicle) { (void)vehicle; }
+  virtual bool legBlocked() const { return false; }
   // True when the last leg handed out ended at the take-off point (the executive then lands
   // there instead of asking the autopilot to return).
   virtual bool homeReached() const { return false; }

@@ -58,6 +58,40 @@ bool startSideFailure(motion::PlanStatus s) {
 
 }  // namespace
 
+double occupiedClearanceM(const map::SemanticMap& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cap_m,
+                          std::uint64_t* lookups) {
+  if (!a.allFinite() || !b.allFinite() || !(cap_m > 0.0)) return 0.0;
+  const double res = map.resolutionM();
+  const double length_m = (b - a).norm();
+  // Pieces of at most 2 m, so that the boxes examined hug the segment.
+  const int pieces = std::max(1, static_cast<int>(std::ceil(length_m / 2.0)));
+  double best_sq = cap_m * cap_m;
+  std::uint64_t n = 0;
+  for (int k = 0; k < pieces; ++k) {
+    const Eigen::Vector3d p0 = a + (b - a) * (static_cast<double>(k) / pieces);
+    const Eigen::Vector3d p1 = a + (b - a) * (static_cast<double>(k + 1) / pieces);
+    const Eigen::Vector3d mid = 0.5 * (p0 + p1);
+    const double reach = std::sqrt(best_sq) + 0.5 * (p1 - p0).norm();
+    const auto lo = map::indexAt(p0.cwiseMin(p1) - Eigen::Vector3d::Constant(cap_m), res);
+    const auto hi = map::indexAt(p0.cwiseMax(p1) + Eigen::Vector3d::Constant(cap_m), res);
+    if (!lo || !hi) return 0.0;  // off the map: nothing known there
+    for (std::int32_t z = lo->k; z <= hi->k; ++z)
+      for (std::int32_t y = lo->j; y <= hi->j; ++y)
+        for (std::int32_t x = lo->i; x <= hi->i; ++x) {
+          const map::VoxelIndex v{x, y, z};
+          if (map::boxDistanceSq(mid, v, res) > reach * reach) continue;
+          ++n;
+          const map::Label l = map.label(v);
+          if (l != map::Label::kObstacle && l != map::Label::kInfraUninspected && l != map::Label::kInfraInspected) continue;
+          const motion::Vec3 box_lo{x * res, y * res, z * res};
+          const motion::Vec3 box_hi{(x + 1) * res, (y + 1) * res, (z + 1) * res};
+          best_sq = std::min(best_sq, motion::segmentBoxDistanceSq(toMotion(p0), toMotion(p1), box_lo, box_hi));
+        }
+  }
+  if (lookups != nullptr) *lookups += n;
+  return std::sqrt(best_sq);
+}
+
 std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m) {
   if (checker.pointFree(p)) return p;
   for (double d = 0.1; d <= max_m + 1e-9; d += 0.1) {
@@ -210,12 +244,15 @@ LegRequest InspectionPlanner::nextLeg(const VehicleView& vehicle, Leg& out) {
     leg_ready_ = false;
     leg_wanted_ = false;
     ++counters_.legs;
+    startFlying(out);
     if (going_home_) {
       home_reached_ = true;
       going_home_ = false;
     }
     return LegRequest::kLeg;
   }
+  flying_ = false;  // the executive asks: the leg handed out last is over
+  leg_blocked_ = false;
   if (stage_ == Stage::kFinished) return LegRequest::kFinished;
   leg_wanted_ = true;
   return LegRequest::kWait;
@@ -245,6 +282,8 @@ void InspectionPlanner::onCapture(const CaptureReport& c) {
 void InspectionPlanner::onLegAborted(const VehicleView& vehicle) {
   observeVehicle(vehicle);
   leg_ready_ = false;
+  flying_ = false;
+  leg_blocked_ = false;
   if (stage_ == Stage::kTour) stage_ = Stage::kIdle;  // replan from where it is
 }
 
@@ -296,10 +335,69 @@ void InspectionPlanner::processCaptures(exec::Budget& budget) {
   capture_n_ -= done;
 }
 
+void InspectionPlanner::startFlying(const Leg& leg) {
+  flying_leg_ = leg;
+  flying_ = true;
+  leg_blocked_ = false;
+  flying_segment_ = 0;
+  next_leg_check_s_ = vehicle_.t_s + settings_.leg_check_period_s;
+  const double clearance_m = settings_.checker.vehicle.collisionRadiusM();
+  for (std::int32_t i = 0; i + 1 < leg.point_count; ++i) {
+    flying_floor_m_[static_cast<std::size_t>(i)] =
+        i < pending_near_segments_ ? occupiedClearanceM(map_, leg.points_enu_m[i], leg.points_enu_m[i + 1], clearance_m) : clearance_m;
+  }
+}
+
+namespace {
+Eigen::Vector3d closestOnSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  if (l2 <= 0.0) return a;
+  return a + std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) * ab;
+}
+constexpr double kLegCheckToleranceM = 0.05;  // rounding between the planner's checker and this exact test
+}  // namespace
+
+void InspectionPlanner::checkFlyingLeg(exec::Budget& budget) {
+  if (!flying_ || leg_blocked_ || !(settings_.leg_check_period_s > 0.0) || vehicle_.t_s < next_leg_check_s_) return;
+  next_leg_check_s_ = vehicle_.t_s + settings_.leg_check_period_s;
+  const Leg& leg = flying_leg_;
+  if (leg.point_count < 2) return;
+  ++counters_.leg_checks;
+  // Where along the leg the vehicle is: the nearest segment, moving on while the next is nearer.
+  const Eigen::Vector3d& here = vehicle_.position_enu_m;
+  auto nearest = [&](std::int32_t i) { return closestOnSegment(leg.points_enu_m[i], leg.points_enu_m[i + 1], here); };
+  std::int32_t seg = std::min(flying_segment_, leg.point_count - 2);
+  Eigen::Vector3d from = nearest(seg);
+  while (seg + 2 < leg.point_count) {
+    const Eigen::Vector3d next = nearest(seg + 1);
+    if ((next - here).squaredNorm() > (from - here).squaredNorm()) break;
+    ++seg;
+    from = next;
+  }
+  flying_segment_ = seg;
+  const double clearance_m = settings_.checker.vehicle.collisionRadiusM();
+  std::uint64_t lookups = 0;
+  double ahead_m = 0.0;
+  for (std::int32_t i = seg; i + 1 < leg.point_count && ahead_m < settings_.leg_check_ahead_m; ++i) {
+    const Eigen::Vector3d a = i == seg ? from : leg.points_enu_m[i];
+    const Eigen::Vector3d& b = leg.points_enu_m[i + 1];
+    if (occupiedClearanceM(map_, a, b, clearance_m, &lookups) < flying_floor_m_[static_cast<std::size_t>(i)] - kLegCheckToleranceM) {
+      leg_blocked_ = true;
+      ++counters_.legs_blocked;
+      break;
+    }
+    ahead_m += (b - a).norm();
+  }
+  counters_.leg_check_lookups += lookups;
+  budget.charge(lookups);
+}
+
 void InspectionPlanner::step(exec::Budget& budget) {
   const exec::TimeUs w0 = wall_clock_ != nullptr ? wall_clock_->nowUs() : 0;
   const Stage stage_at_start = stage_;
   processCaptures(budget);
+  checkFlyingLeg(budget);
   if (have_vehicle_ && stage_ != Stage::kFinished && stage_ != Stage::kHome && mission_start_s_ >= 0 &&
       vehicle_.t_s - mission_start_s_ > settings_.max_duration_s && !mapFrozen()) {
     finish("mission time limit reached");
@@ -600,8 +698,10 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
     if (motion::hasPath(r.status)) {
       pending_leg_.point_count = 0;
       pending_leg_.push(start);
+      pending_near_segments_ = 0;
       if (toEigen(*from) != start) {
         pending_leg_.push(toEigen(*from));
+        pending_near_segments_ = 1;  // out of the clearance of what it stands next to
         ++counters_.escapes;
       }
       const auto path = leg_planner_.path();
@@ -752,6 +852,7 @@ bool InspectionPlanner::planRetreat() {
   pending_leg_.stop.position_enu_m = prev;
   pending_leg_.stop.yaw_enu_rad = vehicle_.yaw_enu_rad;
   pending_leg_.stop.capture = false;
+  pending_near_segments_ = kMaxLegPoints;  // the flown track, maybe closer than the clearance
   served_faces_.clear();
   leg_ready_ = true;
   ++counters_.retreats;
@@ -928,6 +1029,7 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
     pending_leg_.point_count = 0;
     pending_leg_.push(vehicle_.position_enu_m);
     pending_leg_.push(vehicle_.position_enu_m);
+    pending_near_segments_ = 1;  // where it hovers
     Stop& stop = pending_leg_.stop;
     stop = Stop{};
     stop.position_enu_m = vehicle_.position_enu_m;

@@ -84,6 +84,13 @@ struct PlannerSettings {
   // the leg: the map grows while the vehicle flies, and a stop planned before a roof was seen can
   // lie inside it by the time it is served.
   double snapshot_max_age_s = 0.5;
+  // In flight, the next leg_check_ahead_m of the leg being flown are checked against the map as it
+  // is, every leg_check_period_s: an occupied voxel mapped within the clearance of it since the leg
+  // was planned makes the executive stop where it is and the planner replan (legBlocked()). Parts
+  // of a leg that were closer than the clearance when handed out (an escape from a spot seen too
+  // close, a retreat along the flown track) are held to what they had then. 0: not checked.
+  double leg_check_period_s = 0.25;
+  double leg_check_ahead_m = 20.0;
   double max_duration_s = 3600.0;
   double frontier_min_m = 3.0;       // distance band of a frontier viewpoint to its target
   double frontier_max_m = 8.0;
@@ -145,6 +152,9 @@ struct PlannerCounters {
   std::uint64_t blacklisted = 0;
   std::uint64_t lazy_updates = 0;         // edges whose cost the lazy evaluation replaced
   std::uint64_t leg_snapshots = 0;        // collision snapshots made for a leg (the iteration's too old or too small)
+  std::uint64_t leg_checks = 0;           // in-flight checks of the rest of a leg (leg_check_period_s)
+  std::uint64_t legs_blocked = 0;         // of which found structure mapped across it: the executive stopped
+  std::uint64_t leg_check_lookups = 0;    // map lookups those checks made
   std::uint64_t warm_starts = 0;          // iterations whose solve started from the previous tour
   std::uint64_t warm_struck_left_out = 0; // stops left out of that seed: their leg had failed once (budget_strikes)
   std::uint64_t frontier_targets_tried = 0;
@@ -187,6 +197,12 @@ class EscapingLegPlanner final : public motion::LegPlanner {
 // free; nullopt when there is none. p itself when it is free.
 std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m = 1.5);
 
+// The least distance between the segment a-b and the box of an occupied voxel of the map (obstacle
+// or infrastructure), cap_m when none is nearer. Exact per box (motion::segmentBoxDistanceSq);
+// `lookups` (if given) counts the map lookups made.
+double occupiedClearanceM(const map::SemanticMap& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cap_m,
+                          std::uint64_t* lookups = nullptr);
+
 // Where to look at a frontier cell from (an unknown cell beside the structure): a point of known
 // free space (clearance_m) min_m..max_m from it, in steps of 2.5 m, inside the bounds, with a line
 // of sight to it; the nearest to the vehicle, favouring the `prefer` side. nullopt: none yet.
@@ -219,6 +235,7 @@ class InspectionPlanner final : public LegSource {
   LegRequest nextLeg(const VehicleView& vehicle, Leg& out) override;
   void onCapture(const CaptureReport& capture) override;
   void onLegAborted(const VehicleView& vehicle) override;
+  bool legBlocked() const override { return leg_blocked_; }
   bool homeReached() const override { return home_reached_; }
 
   Stage stage() const { return stage_; }
@@ -255,6 +272,8 @@ class InspectionPlanner final : public LegSource {
   void stepFrontier(exec::Budget& budget);
   void stepHome(exec::Budget& budget);
   void processCaptures(exec::Budget& budget);
+  void startFlying(const Leg& leg);             // the leg just handed out (its clearance floors)
+  void checkFlyingLeg(exec::Budget& budget);    // leg_check_period_s
   // Collision snapshot of the box round a and b (and the tour's stops when around_tour), grown by
   // snapshot_margin_m; whole_bounds: the planning bounds.
   bool prepareSnapshot(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool whole_bounds, bool around_tour = true);
@@ -295,6 +314,15 @@ class InspectionPlanner final : public LegSource {
   bool going_home_ = false;
   double snapshot_t_s_ = -1e300;  // sim time the collision snapshot was prepared
   Leg pending_leg_;
+  // The first this many segments of pending_leg_ may pass closer than the clearance (an escape, a
+  // retreat, a turn in place): their in-flight floor is what they have when handed out.
+  std::int32_t pending_near_segments_ = 0;
+  Leg flying_leg_;                                   // the leg the executive flies
+  std::vector<double> flying_floor_m_ = std::vector<double>(kMaxLegPoints);  // per segment
+  bool flying_ = false;
+  bool leg_blocked_ = false;
+  std::int32_t flying_segment_ = 0;                  // the segment the vehicle is on
+  double next_leg_check_s_ = 0.0;
   VehicleView vehicle_;
   bool have_vehicle_ = false;
   double mission_start_s_ = -1.0;

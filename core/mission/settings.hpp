@@ -33,6 +33,7 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.max_gtsp_vertices = static_cast<std::int32_t>(p.planner.max_gtsp_vertices);
   s.stop_cost_m = p.planner.stop_cost_s * p.vehicle.max_speed_m_s;
   s.warm_start = p.planner.warm_start;
+  s.leg_check_period_s = p.planner.leg_check_period_s;
   s.solver.seed = p.planner.seed;
   s.legs.rrt.seed = p.planner.seed;
   s.legs.rrt.max_nodes = 20'000;

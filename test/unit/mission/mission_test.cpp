@@ -388,6 +388,96 @@ TEST(InspectionPlanner, PlansEachLegAgainstTheMapAsItIsWhenServed) {
   EXPECT_EQ(legsThroughANewWall(0.5), 0);
 }
 
+// A leg checked in flight (leg_check_period_s) against the map as it grows: a box mapped on the
+// rest of the leg while it is flown blocks it (legBlocked()) before the vehicle is within its
+// clearance of the box; without the box the same flight is never blocked; unchecked (period 0)
+// the box goes unnoticed.
+struct InFlightCheck {
+  bool blocked = false;
+  bool blocked_before_box = false;
+  double box_distance_at_block_m = 0.0;
+  std::uint64_t checks = 0;
+};
+
+InFlightCheck flyALegWhileABoxIsMappedOnIt(bool box, double period_s) {
+  RetreatRig r;
+  r.s.leg_work_units = 50'000;
+  r.s.legs.rrt.try_direct = true;
+  r.s.replan_period_s = 1000.0;
+  r.s.leg_check_period_s = period_s;
+  r.p = std::make_unique<InspectionPlanner>(r.s, *r.m);
+  r.p->observe(r.v);
+  InFlightCheck out;
+  Leg leg;
+  for (int frame = 0; frame < 20'000 && r.p->stage() != Stage::kFinished; ++frame) {
+    r.v.t_s += 0.01;
+    exec::Budget b = exec::Budget::work(2'000'000);
+    r.p->step(b);
+    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
+    if (leg.lengthM() < 5.0) {
+      for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
+      continue;
+    }
+    // Along the leg 0.1 m a tenth of a second, the planner stepped between; the box 3 m on.
+    std::vector<Eigen::Vector3d> track;
+    for (std::int32_t i = 1; i < leg.point_count; ++i) {
+      const Eigen::Vector3d a = leg.points_enu_m[i - 1], d = leg.points_enu_m[i] - a;
+      const int n = std::max(1, static_cast<int>(std::ceil(d.norm() / 0.1)));
+      for (int k = 1; k <= n; ++k) track.push_back(a + d * (static_cast<double>(k) / n));
+    }
+    const Eigen::Vector3d centre = track[std::min<std::size_t>(30, track.size() - 1)];
+    const Eigen::Vector3d lo = centre - Eigen::Vector3d::Constant(1.0), hi = centre + Eigen::Vector3d::Constant(1.0);
+    auto box_distance = [&](const Eigen::Vector3d& p) { return (p - p.cwiseMax(lo).cwiseMin(hi)).norm(); };
+    for (std::size_t k = 0; k < track.size(); ++k) {
+      if (box && k == 5) {
+        std::mt19937 rng(5);
+        const std::vector<map::test::SceneBox> scene = {{lo, hi, false}};
+        for (int scan = 0; scan < 4; ++scan) r.m->integrateScan(map::test::randomScan(scene, true, r.v.position_enu_m, 60000, 60.0, rng).input());
+        EXPECT_LT(occupiedClearanceM(*r.m, centre, centre, 2.0), 1.0) << "the box is mapped";
+      }
+      r.v.t_s += 0.1;
+      r.v.position_enu_m = track[k];
+      r.p->observe(r.v);
+      exec::Budget b2 = exec::Budget::work(2'000'000);
+      r.p->step(b2);
+      if (r.p->legBlocked()) {
+        out.blocked = true;
+        out.blocked_before_box = !box || k < 5;
+        out.box_distance_at_block_m = box_distance(r.v.position_enu_m);
+        break;
+      }
+    }
+    out.checks = r.p->counters().leg_checks;
+    break;
+  }
+  return out;
+}
+
+TEST(InspectionPlanner, ChecksTheLegInFlightAgainstWhatIsMappedMeanwhile) {
+  const InFlightCheck with_box = flyALegWhileABoxIsMappedOnIt(true, 0.5);
+  EXPECT_TRUE(with_box.blocked);
+  EXPECT_FALSE(with_box.blocked_before_box);
+  EXPECT_GT(with_box.box_distance_at_block_m, 1.1) << "stopped before the clearance was broken";
+  EXPECT_GT(with_box.checks, 0u);
+  const InFlightCheck without = flyALegWhileABoxIsMappedOnIt(false, 0.5);
+  EXPECT_FALSE(without.blocked) << "no false alarm on a leg planned clear";
+  EXPECT_GT(without.checks, 5u);
+  const InFlightCheck unchecked = flyALegWhileABoxIsMappedOnIt(true, 0.0);
+  EXPECT_FALSE(unchecked.blocked);
+  EXPECT_EQ(unchecked.checks, 0u);
+}
+
+TEST(OccupiedClearance, IsTheExactDistanceToTheNearestOccupiedBoxCapped) {
+  const auto m = inspect::test::mapWallScene(1.0);
+  // The infrastructure wall's voxels span x in [8, 9): a segment along x = 6.5 is 1.5 m off.
+  const Eigen::Vector3d a(6.5, -0.5, 3.5), b(6.5, 1.5, 3.5);  // clear of the pillar
+  EXPECT_NEAR(occupiedClearanceM(*m, a, b, 3.0), 1.5, 1e-9);
+  EXPECT_NEAR(occupiedClearanceM(*m, a, b, 1.0), 1.0, 1e-9) << "capped";
+  std::uint64_t lookups = 0;
+  EXPECT_NEAR(occupiedClearanceM(*m, Eigen::Vector3d(7.0, 0.0, 3.5), Eigen::Vector3d(9.5, 0.0, 3.5), 2.0, &lookups), 0.0, 1e-9) << "through the wall";
+  EXPECT_GT(lookups, 0u);
+}
+
 // A leg in flight when the replanning period ends: the next iteration's solve starts from what is
 // left of the tour (TourSolver::warmStartPartial), counted in warm_starts; with the setting off it
 // is built from scratch.
