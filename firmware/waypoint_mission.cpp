@@ -376,6 +376,15 @@ void WaypointMission::flyLeg(exec::TimeUs now_us) {
         return;
     }
     if (!leg_active_) return;
+  } else if (source.legBlocked()) {
+    // Structure mapped across the rest of the leg: stop where the vehicle is and ask again.
+    ++counters_.legs_blocked;
+    leg_active_ = false;
+    carrot_enu_m_ = v.pos_enu_m;
+    link_.setSetpoint({carrot_enu_m_, {}, yaw_enu_rad_});
+    note(now_us, log::Severity::kWarning, "mission: structure mapped across the leg; stopping to replan");
+    source.onLegAborted(here);
+    return;
   }
   const double t_s = static_cast<double>(now_us - leg_start_us_) * 1e-6;
   const motion::TrajectorySample s = trajectory_.sample(t_s);

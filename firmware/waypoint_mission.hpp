@@ -9,6 +9,9 @@
 //    the heading tolerance, the vehicle holds for mission.capture_settle_s, the camera is
 //    triggered and the capture (the pose it was taken from) goes back to the source. When the
 //    source has nothing left it has usually brought the vehicle home: then LAND, else RTL.
+//    A leg the source reports blocked while it is flown (LegSource::legBlocked: structure mapped
+//    across the rest of it) is stopped: the setpoint becomes where the vehicle is, and the source
+//    is told (onLegAborted) and asked for another.
 // Everything goes through the AutopilotLink; this class only decides what to ask for next, so it
 // runs the same on the bench, in SITL and in tests.
 //
@@ -86,6 +89,7 @@ struct MissionCounters {
   std::uint64_t legs = 0;            // legs started
   std::uint64_t legs_completed = 0;
   std::uint64_t leg_timeouts = 0;    // legs given up (the vehicle did not reach the stop in time)
+  std::uint64_t legs_blocked = 0;    // legs stopped short: the source found structure mapped across them
   std::uint64_t captures = 0;        // camera triggers
   std::uint64_t plan_waits = 0;      // steps spent holding for the planner
   std::uint64_t link_losses = 0;

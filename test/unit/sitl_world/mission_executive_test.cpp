@@ -1,0 +1,99 @@
+// The mission executive (firmware/waypoint_mission) flying legs from a LegSource against the
+// autopilot emulator over the real link: a source that finds the rest of its leg blocked in
+// flight (LegSource::legBlocked) gets the vehicle stopped where it is and onLegAborted().
+#include <gtest/gtest.h>
+
+#include "drivers/mavlink/link.hpp"
+#include "drivers/sim/memory_transport.hpp"
+#include "firmware/waypoint_mission.hpp"
+#include "tools/sitl/world/autopilot.hpp"
+
+namespace gatsbi::sitl {
+namespace {
+namespace mav = gatsbi::mavlink;
+
+// One straight 20 m leg along +x from where the vehicle is; blocked once the vehicle is 4 m along
+// it (when `block`); after that (or after the leg) nothing is left.
+class StraightLegSource final : public mission::LegSource {
+ public:
+  explicit StraightLegSource(bool block) : block_(block) {}
+  void observe(const mission::VehicleView& v) override { here_ = v.position_enu_m; }
+  mission::LegRequest nextLeg(const mission::VehicleView& v, mission::Leg& out) override {
+    if (handed_) return mission::LegRequest::kFinished;
+    handed_ = true;
+    start_ = v.position_enu_m;
+    out.point_count = 0;
+    out.push(start_);
+    out.push(start_ + Eigen::Vector3d(20.0, 0.0, 0.0));
+    out.stop = mission::Stop{};
+    out.stop.position_enu_m = out.points_enu_m[1];
+    out.stop.capture = false;
+    return mission::LegRequest::kLeg;
+  }
+  void onCapture(const mission::CaptureReport&) override {}
+  void onLegAborted(const mission::VehicleView& v) override {
+    ++aborts_;
+    aborted_at_ = v.position_enu_m;
+  }
+  bool legBlocked() const override { return block_ && aborts_ == 0 && handed_ && here_.x() - start_.x() >= 4.0; }
+
+  int aborts_ = 0;
+  Eigen::Vector3d start_ = Eigen::Vector3d::Zero(), here_ = Eigen::Vector3d::Zero(), aborted_at_ = Eigen::Vector3d::Zero();
+
+ private:
+  bool block_;
+  bool handed_ = false;
+};
+
+struct Flight {
+  int aborts = 0;
+  std::uint64_t legs_blocked = 0;
+  double aborted_along_m = 0.0;   // how far along the leg the vehicle was when it stopped
+  double furthest_along_m = 0.0;  // how far it got
+};
+
+Flight flyTheLeg(bool block) {
+  sim::PipeByteStreamPair pipe(16384);
+  AutopilotConfig ac;
+  AutopilotEmulator ap(pipe.a(), ac);
+  mav::LinkConfig lc;
+  mav::AutopilotLink link(lc, pipe.b());
+  StraightLegSource source(block);
+  firmware::MissionConfig mc;
+  mc.legs = &source;
+  mc.max_speed_m_s = 2.0;
+  mc.max_accel_m_s2 = 1.0;
+  firmware::WaypointMission mission(mc, link, nullptr, false);
+  Flight f;
+  exec::TimeUs now = 0;
+  for (int i = 0; i < 100 * 120 && mission.phase() != firmware::MissionPhase::kDone; ++i) {
+    now += 10'000;
+    ap.stepTo(now);
+    link.poll(now);
+    if (i % 5 == 0) link.streamSetpoint(now);
+    if (i % 2 == 0) mission.step(now);
+    if (source.start_.z() > 0.0) f.furthest_along_m = std::max(f.furthest_along_m, ap.positionEnu().x() - source.start_.x());
+  }
+  EXPECT_EQ(mission.phase(), firmware::MissionPhase::kDone) << "the vehicle lands after the leg";
+  f.aborts = source.aborts_;
+  f.legs_blocked = mission.counters().legs_blocked;
+  f.aborted_along_m = source.aborted_at_.x() - source.start_.x();
+  return f;
+}
+
+TEST(MissionExecutive, StopsWhereItIsWhenTheSourceFindsTheLegBlocked) {
+  const Flight blocked = flyTheLeg(true);
+  EXPECT_EQ(blocked.aborts, 1);
+  EXPECT_EQ(blocked.legs_blocked, 1u);
+  EXPECT_NEAR(blocked.aborted_along_m, 4.0, 0.5);
+  // It stopped within 2 m (the autopilot brakes at its own limits; measured: 1.0 m), with 16 m
+  // of the leg still ahead.
+  EXPECT_LT(blocked.furthest_along_m, 4.0 + 2.0);
+  const Flight clear = flyTheLeg(false);
+  EXPECT_EQ(clear.aborts, 0);
+  EXPECT_EQ(clear.legs_blocked, 0u);
+  EXPECT_GT(clear.furthest_along_m, 19.5);
+}
+
+}  // namespace
+}  // namespace gatsbi::sitl
