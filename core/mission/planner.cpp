@@ -58,10 +58,10 @@ bool startSideFailure(motion::PlanStatus s) {
 
 }  // namespace
 
-double occupiedClearanceM(const map::SemanticMap& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cap_m,
+double occupiedClearanceM(const motion::OccupancyView& view, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cap_m,
                           std::uint64_t* lookups) {
   if (!a.allFinite() || !b.allFinite() || !(cap_m > 0.0)) return 0.0;
-  const double res = map.resolutionM();
+  const double res = view.resolutionM();
   const double length_m = (b - a).norm();
   // Pieces of at most 2 m, so that the boxes examined hug the segment.
   const int pieces = std::max(1, static_cast<int>(std::ceil(length_m / 2.0)));
@@ -78,11 +78,9 @@ double occupiedClearanceM(const map::SemanticMap& map, const Eigen::Vector3d& a,
     for (std::int32_t z = lo->k; z <= hi->k; ++z)
       for (std::int32_t y = lo->j; y <= hi->j; ++y)
         for (std::int32_t x = lo->i; x <= hi->i; ++x) {
-          const map::VoxelIndex v{x, y, z};
-          if (map::boxDistanceSq(mid, v, res) > reach * reach) continue;
+          if (map::boxDistanceSq(mid, map::VoxelIndex{x, y, z}, res) > reach * reach) continue;
           ++n;
-          const map::Label l = map.label(v);
-          if (l != map::Label::kObstacle && l != map::Label::kInfraUninspected && l != map::Label::kInfraInspected) continue;
+          if (view.at(motion::VoxelKey{x, y, z}) != motion::Occupancy::kOccupied) continue;
           const motion::Vec3 box_lo{x * res, y * res, z * res};
           const motion::Vec3 box_hi{(x + 1) * res, (y + 1) * res, (z + 1) * res};
           best_sq = std::min(best_sq, motion::segmentBoxDistanceSq(toMotion(p0), toMotion(p1), box_lo, box_hi));
@@ -344,7 +342,7 @@ void InspectionPlanner::startFlying(const Leg& leg) {
   const double clearance_m = settings_.checker.vehicle.collisionRadiusM();
   for (std::int32_t i = 0; i + 1 < leg.point_count; ++i) {
     flying_floor_m_[static_cast<std::size_t>(i)] =
-        i < pending_near_segments_ ? occupiedClearanceM(map_, leg.points_enu_m[i], leg.points_enu_m[i + 1], clearance_m) : clearance_m;
+        i < pending_near_segments_ ? occupiedClearanceM(occupancy_, leg.points_enu_m[i], leg.points_enu_m[i + 1], clearance_m) : clearance_m;
   }
 }
 
@@ -382,7 +380,7 @@ void InspectionPlanner::checkFlyingLeg(exec::Budget& budget) {
   for (std::int32_t i = seg; i + 1 < leg.point_count && ahead_m < settings_.leg_check_ahead_m; ++i) {
     const Eigen::Vector3d a = i == seg ? from : leg.points_enu_m[i];
     const Eigen::Vector3d& b = leg.points_enu_m[i + 1];
-    if (occupiedClearanceM(map_, a, b, clearance_m, &lookups) < flying_floor_m_[static_cast<std::size_t>(i)] - kLegCheckToleranceM) {
+    if (occupiedClearanceM(occupancy_, a, b, clearance_m, &lookups) < flying_floor_m_[static_cast<std::size_t>(i)] - kLegCheckToleranceM) {
       leg_blocked_ = true;
       ++counters_.legs_blocked;
       break;

@@ -197,10 +197,11 @@ class EscapingLegPlanner final : public motion::LegPlanner {
 // free; nullopt when there is none. p itself when it is free.
 std::optional<motion::Vec3> escapePoint(const motion::CollisionChecker& checker, const motion::Vec3& p, double max_m = 1.5);
 
-// The least distance between the segment a-b and the box of an occupied voxel of the map (obstacle
-// or infrastructure), cap_m when none is nearer. Exact per box (motion::segmentBoxDistanceSq);
-// `lookups` (if given) counts the map lookups made.
-double occupiedClearanceM(const map::SemanticMap& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cap_m,
+// The least distance between the segment a-b and the box of a voxel the view calls occupied (the
+// planner passes its MapOccupancy, so this agrees with the collision snapshot on what is occupied),
+// cap_m when none is nearer. Exact per box (motion::segmentBoxDistanceSq); `lookups` (if given)
+// counts the voxels looked up.
+double occupiedClearanceM(const motion::OccupancyView& view, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cap_m,
                           std::uint64_t* lookups = nullptr);
 
 // Where to look at a frontier cell from (an unknown cell beside the structure): a point of known

@@ -433,7 +433,7 @@ InFlightCheck flyALegWhileABoxIsMappedOnIt(bool box, double period_s) {
         std::mt19937 rng(5);
         const std::vector<map::test::SceneBox> scene = {{lo, hi, false}};
         for (int scan = 0; scan < 4; ++scan) r.m->integrateScan(map::test::randomScan(scene, true, r.v.position_enu_m, 60000, 60.0, rng).input());
-        EXPECT_LT(occupiedClearanceM(*r.m, centre, centre, 2.0), 1.0) << "the box is mapped";
+        EXPECT_LT(occupiedClearanceM(MapOccupancy(*r.m, nullptr), centre, centre, 2.0), 1.0) << "the box is mapped";
       }
       r.v.t_s += 0.1;
       r.v.position_enu_m = track[k];
@@ -469,12 +469,13 @@ TEST(InspectionPlanner, ChecksTheLegInFlightAgainstWhatIsMappedMeanwhile) {
 
 TEST(OccupiedClearance, IsTheExactDistanceToTheNearestOccupiedBoxCapped) {
   const auto m = inspect::test::mapWallScene(1.0);
+  const MapOccupancy view(*m, nullptr);
   // The infrastructure wall's voxels span x in [8, 9): a segment along x = 6.5 is 1.5 m off.
   const Eigen::Vector3d a(6.5, -0.5, 3.5), b(6.5, 1.5, 3.5);  // clear of the pillar
-  EXPECT_NEAR(occupiedClearanceM(*m, a, b, 3.0), 1.5, 1e-9);
-  EXPECT_NEAR(occupiedClearanceM(*m, a, b, 1.0), 1.0, 1e-9) << "capped";
+  EXPECT_NEAR(occupiedClearanceM(view, a, b, 3.0), 1.5, 1e-9);
+  EXPECT_NEAR(occupiedClearanceM(view, a, b, 1.0), 1.0, 1e-9) << "capped";
   std::uint64_t lookups = 0;
-  EXPECT_NEAR(occupiedClearanceM(*m, Eigen::Vector3d(7.0, 0.0, 3.5), Eigen::Vector3d(9.5, 0.0, 3.5), 2.0, &lookups), 0.0, 1e-9) << "through the wall";
+  EXPECT_NEAR(occupiedClearanceM(view, Eigen::Vector3d(7.0, 0.0, 3.5), Eigen::Vector3d(9.5, 0.0, 3.5), 2.0, &lookups), 0.0, 1e-9) << "through the wall";
   EXPECT_GT(lookups, 0u);
 }
 
