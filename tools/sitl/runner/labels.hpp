@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <map>
 #include <span>
 
@@ -29,6 +30,7 @@ class LabelSideChannel final : public firmware::PointLabels {
   void push(const Vlp16Packet& p) {
     const auto key = static_cast<std::int64_t>(std::llround(
         std::fmod(p.sim_time_us + static_cast<double>(hour_offset_us_), kHourUs)));
+    cached_valid_ = false;  // erasing below may take the cached entry
     labels_[key] = p.labels;
     while (!labels_.empty() && labels_.begin()->first < key - kKeepUs) labels_.erase(labels_.begin());
     if (!labels_.empty() && labels_.rbegin()->first > key + kKeepUs) labels_.clear(), labels_[key] = p.labels;  // hour wrap
@@ -38,9 +40,19 @@ class LabelSideChannel final : public firmware::PointLabels {
     for (std::size_t i = 0; i < points.size(); ++i) {
       out[i] = map::PointClass::kUnknown;
       const double t = std::fmod(points[i].time_us, kHourUs);
-      auto it = labels_.upper_bound(static_cast<std::int64_t>(std::floor(t + 1e-3)));
-      if (it == labels_.begin()) { ++misses_; continue; }
-      --it;
+      // The packet: the latest key <= floor(t + 1e-3). Points come packet by packet, so the one
+      // found for the previous point is tried first (the same entry the search would find).
+      const auto at = static_cast<std::int64_t>(std::floor(t + 1e-3));
+      Entries::const_iterator it;
+      if (cached_valid_ && cached_->first <= at && (std::next(cached_) == labels_.end() || std::next(cached_)->first > at)) {
+        it = cached_;
+      } else {
+        it = labels_.upper_bound(at);
+        if (it == labels_.begin()) { ++misses_; continue; }
+        --it;
+        cached_ = it;
+        cached_valid_ = true;
+      }
       const double dt = t - static_cast<double>(it->first);
       const int block = static_cast<int>(std::floor(dt / vlp16::kBlockSpan_us + 1e-6));
       if (block < 0 || block >= static_cast<int>(vlp16::kBlocksPerPacket)) { ++misses_; continue; }
@@ -60,7 +72,10 @@ class LabelSideChannel final : public firmware::PointLabels {
 
  private:
   std::int64_t hour_offset_us_;
-  std::map<std::int64_t, std::array<SurfaceTag, vlp16::kPointsPerPacket>> labels_;
+  using Entries = std::map<std::int64_t, std::array<SurfaceTag, vlp16::kPointsPerPacket>>;
+  Entries labels_;
+  Entries::const_iterator cached_;
+  bool cached_valid_ = false;
   std::uint64_t looked_up_ = 0;
   std::uint64_t misses_ = 0;
 };
