@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# tools/sitl/compare_runs.py on two hand-made run folders: the equal-time and equal-distance
-# figures it must find, and the refusals (missing folder, malformed row, different scenes).
+# tools/sitl/compare_runs.py on two hand-made run folders: the equal-time, equal-distance and
+# equal-coverage figures it must find, and the refusals (missing folder, malformed row, different
+# scenes).
 set -u
 script=$1
 work=$2
@@ -24,8 +25,14 @@ check(a["planner"] == "gatsbi" and b["planner"] == "sip", "names from result.jso
 check(a["at_equal_time"]["inspected"] == 20 and b["at_equal_time"]["inspected"] == 25, "inspected at 60 s")
 check(a["at_equal_distance"]["inspected"] == 40 and b["at_equal_distance"]["inspected"] == 15, "inspected at 100 m")
 check(b["at_equal_distance"]["t_s"] == 30, "b passed 100 m at its 30 s row")
+check(r["equal_coverage_voxels"] == 25, "equal coverage: the fewer inspected in all")
+check(a["at_equal_coverage"] == {"distance_m": 100, "t_s": 100}, "a first had 25 at its 100 m row")
+check(b["at_equal_coverage"] == {"distance_m": 300, "t_s": 60}, "b first had 25 at its 300 m row")
+check(abs(r["distance_ratio_at_equal_coverage"] - 1 / 3) < 1e-12, "a flew a third of b's distance to get there")
 PY
-python3 "$script" "$work/a" "$work/b" | grep -q "equal distance, 100 m" || fail "text table"
+text=$(python3 "$script" "$work/a" "$work/b") || fail "text exit $?"
+grep -q "equal distance, 100 m" <<<"$text" || fail "text table"
+grep -q "gatsbi flew 0.33 x the distance sip flew" <<<"$text" || fail "text ratio"
 # Refusals: exit 2 with a reason.
 python3 "$script" "$work/a" "$work/missing" 2>"$work/err"; [ $? -eq 2 ] && grep -q "coverage.csv" "$work/err" || fail "missing folder"
 printf 't_s,distance_m,inspected,inspectable\n0,0,x,50\n' > "$work/bad/coverage.csv"

@@ -7,6 +7,9 @@ Each RUN is a gatsbi-sitl --out folder (coverage.csv: t_s,distance_m,inspected,i
 result.json for the planner's name), typically gatsbi and sip on the same scene. Equal time: both
 runs at the time the shorter one ended (sim seconds). Equal distance: both runs when each had
 flown the distance the shorter-flying one flew in all (the first coverage row at or past it).
+Equal coverage: the distance and time each run took to inspect as many voxels as the one that
+inspected fewer got in all (the first row at or past it), and the ratio of the two distances, the
+first run's over the second's: against the oracle, the figure the distance target is set on.
 Exit 2 with a reason for a missing or malformed folder, or runs of different scenes.
 """
 import csv
@@ -64,18 +67,32 @@ def at_distance(run, d_m):
     return run["rows"][-1]
 
 
+def at_coverage(run, n):
+    """The first row with at least n voxels inspected (None if never)."""
+    for r in run["rows"]:
+        if r[2] >= n:
+            return r
+    return None
+
+
 def compare(a, b):
     if a["scene"] and b["scene"] and a["scene"] != b["scene"]:
         raise RunError(f"different scenes: {a['scene']} and {b['scene']}")
     t = min(a["rows"][-1][0], b["rows"][-1][0])
     d = min(a["rows"][-1][1], b["rows"][-1][1])
-    res = {"scene": a["scene"] or b["scene"], "inspectable": a["rows"][-1][3], "equal_time_s": t, "equal_distance_m": d, "runs": []}
+    n = min(a["rows"][-1][2], b["rows"][-1][2])
+    res = {"scene": a["scene"] or b["scene"], "inspectable": a["rows"][-1][3], "equal_time_s": t, "equal_distance_m": d,
+           "equal_coverage_voxels": n, "distance_ratio_at_equal_coverage": None, "runs": []}
     for run in (a, b):
-        rt, rd = at_time(run, t), at_distance(run, d)
+        rt, rd, rc = at_time(run, t), at_distance(run, d), at_coverage(run, n)
         res["runs"].append({"planner": run["planner"], "folder": run["folder"],
                             "at_equal_time": {"inspected": rt[2], "distance_m": rt[1]},
                             "at_equal_distance": {"inspected": rd[2], "t_s": rd[0]},
+                            "at_equal_coverage": {"distance_m": rc[1], "t_s": rc[0]},
                             "final": {"t_s": run["rows"][-1][0], "distance_m": run["rows"][-1][1], "inspected": run["rows"][-1][2]}})
+    da, db = (r["at_equal_coverage"]["distance_m"] for r in res["runs"])
+    if n > 0 and db > 0:
+        res["distance_ratio_at_equal_coverage"] = da / db
     return res
 
 
@@ -101,6 +118,13 @@ def main(argv):
     print(f"equal distance, {res['equal_distance_m']:.0f} m:")
     for r in res["runs"]:
         print(f"  {r['planner']:<10} inspected {pct(r['at_equal_distance']['inspected'])}, at {r['at_equal_distance']['t_s']:.0f} s")
+    print(f"equal coverage, {pct(res['equal_coverage_voxels'])}:")
+    for r in res["runs"]:
+        print(f"  {r['planner']:<10} flown {r['at_equal_coverage']['distance_m']:.0f} m, at {r['at_equal_coverage']['t_s']:.0f} s")
+    ratio = res["distance_ratio_at_equal_coverage"]
+    if ratio is not None:
+        a, b = (r["planner"] for r in res["runs"])
+        print(f"  {a} flew {ratio:.2f} x the distance {b} flew")
     return 0
 
 
