@@ -713,6 +713,7 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
   }
   ++counters_.leg_plan_failures;
   counters_.last_leg_failure = failure;
+  ++counters_.leg_failures_by_status[static_cast<std::size_t>(failure) % kPlanStatusCount];
   return false;
 }
 

@@ -142,6 +142,8 @@ struct IterationRecord {
   bool frontier = false;
 };
 
+inline constexpr std::size_t kPlanStatusCount = static_cast<std::size_t>(motion::PlanStatus::kPathTooLong) + 1;
+
 struct PlannerCounters {
   std::uint64_t iterations = 0;
   std::uint64_t legs = 0;
@@ -177,6 +179,7 @@ struct PlannerCounters {
   std::uint64_t voxels_given_up = 0;      // BN voxels left out after max_voxel_misses missed pictures
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
   motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed
+  std::uint64_t leg_failures_by_status[kPlanStatusCount] = {};  // leg_plan_failures by why (index: PlanStatus)
   motion::LazyOutcome last_lazy = motion::LazyOutcome::kAccepted;
 };
 

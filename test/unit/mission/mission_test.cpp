@@ -257,6 +257,11 @@ TEST(InspectionPlanner, BacksOutAlongItsTrackWhenLegPlansKeepRunningOutOfBudget)
   EXPECT_GE(r.p->counters().leg_plan_failures, 3u);
   EXPECT_GE(r.p->counters().budget_strikes, 2u) << "a first failure for lack of budget only strikes the stop";
   EXPECT_LT(r.p->counters().blacklisted, r.p->counters().leg_plan_failures);
+  // Every failure is counted under its reason; here the sampler ran out of budget.
+  std::uint64_t by_reason = 0;
+  for (const std::uint64_t n : r.p->counters().leg_failures_by_status) by_reason += n;
+  EXPECT_EQ(by_reason, r.p->counters().leg_plan_failures);
+  EXPECT_GE(r.p->counters().leg_failures_by_status[static_cast<std::size_t>(motion::PlanStatus::kNoPathWithinBudget)], 2u);
   EXPECT_FALSE(leg.stop.capture);
   ASSERT_GE(leg.point_count, 3);
   EXPECT_EQ(leg.points_enu_m[0], r.v.position_enu_m);

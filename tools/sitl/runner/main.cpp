@@ -803,7 +803,14 @@ int main(int argc, char** argv) {
 
       << ", \"observe_legs\": " << pl->counters().observe_legs
       << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"voxels_given_up\": " << pl->counters().voxels_given_up << ", \"skipped\": " << pl->counters().viewpoints_skipped
-      << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure))
+      << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure)) << ", \"leg_failures_by_reason\": {";
+    bool first_reason = true;
+    for (std::size_t s = 0; s < mission::kPlanStatusCount; ++s) {
+      if (pl->counters().leg_failures_by_status[s] == 0) continue;
+      r << (first_reason ? "" : ", ") << jsonString(motion::toString(static_cast<motion::PlanStatus>(s))) << ": " << pl->counters().leg_failures_by_status[s];
+      first_reason = false;
+    }
+    r << "}"
       << ", \"last_lazy\": " << jsonString(motion::toString(pl->counters().last_lazy)) << ", \"iterations\": [";
     const auto its = pl->iterations();
     for (std::size_t i = 0; i < its.size(); ++i) {
