@@ -1,7 +1,8 @@
 # gatsbi-sitl end to end (tools/sitl/runner): a full waypoint lap of the default scene, an inspection
 # of a small block by the GATSBI loop and by the oracle (checked from the run folder), two runs with
-# the same seed giving the same log_sha256, and malformed scene files refused with exit 2.
-foreach(case lap inspect oracle determinism refused)
+# the same seed giving the same log_sha256, malformed scene files refused with exit 2, and a block
+# standing below z = 0 inspected there too.
+foreach(case lap inspect oracle determinism refused sunken)
   add_test(NAME sitl_runner_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sitl_runner_test.sh $<TARGET_FILE:gatsbi-sitl> ${case}
                    ${CMAKE_CURRENT_BINARY_DIR}/work_${case})

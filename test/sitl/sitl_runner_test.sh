@@ -6,11 +6,12 @@ set -u
 sitl=$1; case_=$2; work=$3
 rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
-# A small structure: a 6 m x 3 m x 4 m block (binary STL), off the voxel grid.
+# A small structure: a 6 m x 3 m x 4 m block (binary STL), off the voxel grid; raised by $2 m.
 block_stl() {
-  python3 - "$1" <<'PY'
+  python3 - "$1" "${2:-0}" <<'PY'
 import struct, sys
-x0, y0, z0, x1, y1, z1 = 0.3, 0.4, 0.2, 6.3, 3.4, 4.2
+dz = float(sys.argv[2])
+x0, y0, z0, x1, y1, z1 = 0.3, 0.4, 0.2 + dz, 6.3, 3.4, 4.2 + dz
 v = [(x0,y0,z0),(x1,y0,z0),(x1,y1,z0),(x0,y1,z0),(x0,y0,z1),(x1,y0,z1),(x1,y1,z1),(x0,y1,z1)]
 f = [(0,2,1),(0,3,2),(4,5,6),(4,6,7),(0,1,5),(0,5,4),(1,2,6),(1,6,5),(2,3,7),(2,7,6),(3,0,4),(3,4,7)]
 with open(sys.argv[1], "wb") as out:
@@ -114,6 +115,25 @@ for x in dets:
     assert x["face"] in ["+x", "-x", "+y", "-y", "+z", "-z"] and 0 < x["confidence"] <= 1, x
 print(f"PASS detector: {d['detections']} defects on {d['detector_pictures']} pictures, crack recall {d['crack_recall']}, "
       f"{d['false_positives_per_image']} false positives per picture")
+PY
+    ;;
+  sunken)
+    # A mesh whose ground (its lowest point) is below z = 0: the map's ground is the scene's, so
+    # the block's faces below 0 are mapped as structure and inspected (with the configuration's
+    # ground_height_m = 0 they were ground, never inspected).
+    block_stl "$work/block.stl" -3.0
+    "$sitl" --scene "$work/block.stl" --out "$work/run" --images none --no-oracle --max-sim-s 400 > "$work/out.txt" 2> "$work/err.txt"
+    [ -s "$work/run/result.json" ] || fail "no result.json: $(tail -3 $work/err.txt)"
+    grep -q "map.ground_height_m 0.000 -> -2.800 m, the scene's ground" "$work/err.txt" || fail "no ground height note: $(head -3 $work/err.txt)"
+    python3 - "$work/run" <<'PY' || exit 1
+import csv, json, sys
+run = sys.argv[1]
+d = json.load(open(run + "/result.json"))
+assert abs(d["ground_z_m"] + 2.8) < 1e-3, d["ground_z_m"]
+below = {(f["i"], f["j"], f["k"]) for f in csv.DictReader(open(run + "/faces.csv")) if int(f["k"]) < 0}
+done = {(f["i"], f["j"], f["k"]) for f in csv.DictReader(open(run + "/faces.csv")) if int(f["k"]) < 0 and f["inspected"] == "1"}
+assert below and len(done) >= len(below) // 2, f"{len(done)} of the {len(below)} voxels below z = 0 inspected"
+print(f"PASS sunken block: {len(done)} of {len(below)} voxels below z = 0 inspected, {d['inspected_voxels']}/{d['inspectable_voxels']} in all")
 PY
     ;;
   oracle)

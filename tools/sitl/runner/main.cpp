@@ -333,6 +333,15 @@ int main(int argc, char** argv) {
   // --- world and its ground truth ---
   auto scene = sitl::buildScene(scene_arg, {.seed = seed, .up = up});
   if (!scene) return fail2("scene '" + scene_arg + "': " + scene.error());
+  // The world's ground is the map's: below map.ground_height_m the map calls every return ground
+  // and the planner plans nothing. A procedural scene stands on z = 0, a mesh on its lowest point,
+  // which need not be 0: inspection_world's is -2.72 m, and with the configuration's 0 its bottom
+  // 2.7 m was mapped as ground and lay outside the planning bounds.
+  if (params.map.ground_height_m != scene->ground_z_m) {
+    std::fprintf(stderr, "gatsbi-sitl: map.ground_height_m %.3f -> %.3f m, the scene's ground\n", params.map.ground_height_m,
+                 scene->ground_z_m);
+    params.map.ground_height_m = scene->ground_z_m;
+  }
   sitl::ViewParams view;
   view.min_m = params.view.min_m;
   view.max_m = params.view.max_m;
@@ -518,8 +527,10 @@ int main(int argc, char** argv) {
   topo.flightLog().writeConfig(clock.nowUs(), setup.config_text);
   topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, firmware::versionLine());
   {
+    char ground[48];
+    std::snprintf(ground, sizeof ground, " ground_z_m=%.3f", scene->ground_z_m);
     std::string line = "sitl: scene=" + scene->name + " source=" + scene->source + " seed=" + std::to_string(seed) +
-                       " planner=" + planner + " waypoints=" + std::to_string(params.mission.waypoints.size());
+                       " planner=" + planner + " waypoints=" + std::to_string(params.mission.waypoints.size()) + ground;
     if (route) line += " route_legs=" + std::to_string(route->legs.size());
     if (!baseline_note.empty()) line += " " + baseline_note;
     topo.flightLog().writeText(clock.nowUs(), log::Severity::kInfo, line);
@@ -863,7 +874,7 @@ int main(int argc, char** argv) {
     << ", \"map_obstacle_voxels\": " << mc.obstacle << ", \"map_free_voxels\": " << mc.free
     << ", \"label_lookups\": " << labels.lookedUp() << ", \"label_misses\": " << labels.misses()
     << ", \"lidar_packets\": " << lidar.stats().packets << ", \"frames_compute_s\": " << num(frames_compute_s, 3)
-    << ", \"sim_time_s\": " << num(t * 1e-6, 2)
+    << ", \"ground_z_m\": " << num(scene->ground_z_m, 3) << ", \"sim_time_s\": " << num(t * 1e-6, 2)
     << ", \"wall_time_s\": " << num(wall_s, 2) << ", \"realtime_factor\": " << num(t * 1e-6 / std::max(wall_s, 1e-9), 1)
     << "}";
   {
