@@ -169,6 +169,8 @@ constexpr std::array kSchema{
              "Most BN voxels one planning iteration takes (capacity; the rest waits for the next)."),
     intParam(GATSBI_PARAM(planner, max_gtsp_vertices), "", 3000, 16, 20000,
              "Capacity of the GTSP instance (vertices); memory grows with its square."),
+    intParam(GATSBI_PARAM(planner, crowded_shots_per_voxel), "", 4, 0, 1024,
+             "When the GTSP instance cannot hold the pictures of every BN voxel, it is built again with at most this many per voxel (those covering the most voxels), so the tour reaches further (0: the nearest voxels with all theirs)."),
     floatParam(GATSBI_PARAM(planner, stop_cost_s), "s", 2.0, 0.0, 60.0,
                "Time one picture stop costs (arrive, settle, trigger); tours trade it against distance."),
     flagParam(GATSBI_PARAM(planner, warm_start), true,

@@ -136,6 +136,7 @@ struct Params {
     double horizon_m = 0.0;
     std::uint32_t max_voxels = 0;
     std::uint32_t max_gtsp_vertices = 0;
+    std::uint32_t crowded_shots_per_voxel = 0;
     double stop_cost_s = 0.0;
     bool warm_start = false;
     double leg_check_period_s = 0.0;

@@ -36,6 +36,7 @@ GtspBuilder::GtspBuilder(const gtsp::Capacity& capacity, const CandidateConfig& 
   dist2_.assign(c.max_voxels, 0.0);
   local_pairs_.assign(6 * static_cast<std::size_t>(c.max_per_face), -1);
   added_shots_.assign(c.max_shots, -1);
+  voxel_shots_.assign(c.max_shots, -1);
   cluster_list_.assign(c.max_voxels, gtsp::kNoCluster);
   seen_.assign(nv, 0);
 }
@@ -95,19 +96,40 @@ BuildReport GtspBuilder::build(const ViewpointGenerator& generator, const Eigen:
     r.status = BuildStatus::kNotReady;
     return r;
   }
-  std::fill(voxel_cluster_.begin(), voxel_cluster_.begin() + static_cast<std::ptrdiff_t>(generator.voxels().size()), -1);
-  instance.reset(config.reduction == Reduction::kPaper ? gtsp::ClusterModel::kPartition : gtsp::ClusterModel::kCovering);
-  gtsp::VertexId start = gtsp::kNoVertex;
-  const gtsp::Status s = instance.addStartVertex(toPoint(vehicle), &start);
-  if (s != gtsp::Status::kOk) {
+  // An empty instance holding the start only.
+  const auto begin = [&]() {
+    std::fill(voxel_cluster_.begin(), voxel_cluster_.begin() + static_cast<std::ptrdiff_t>(generator.voxels().size()), -1);
+    std::fill(cluster_voxel_.begin(), cluster_voxel_.end(), -1);
+    instance.reset(config.reduction == Reduction::kPaper ? gtsp::ClusterModel::kPartition : gtsp::ClusterModel::kCovering);
+    gtsp::VertexId start = gtsp::kNoVertex;
+    const gtsp::Status s = instance.addStartVertex(toPoint(vehicle), &start);
+    if (s != gtsp::Status::kOk) return s;
+    vertex_kind_[static_cast<std::size_t>(start)] = VertexKind::kStart;
+    vertex_ref_[static_cast<std::size_t>(start)] = -1;
+    vertex_n_ = 1;
+    return gtsp::Status::kOk;
+  };
+  const BuildReport blank = r;
+  if (const gtsp::Status s = begin(); s != gtsp::Status::kOk) {
     r.status = BuildStatus::kInstanceError;
     r.instance_status = s;
     return r;
   }
-  vertex_kind_[static_cast<std::size_t>(start)] = VertexKind::kStart;
-  vertex_ref_[static_cast<std::size_t>(start)] = -1;
-  vertex_n_ = 1;
-  r = config.reduction == Reduction::kPaper ? buildPaper(vehicle, instance, r) : buildCovering(vehicle, instance, r);
+  if (config.reduction == Reduction::kPaper) {
+    r = buildPaper(vehicle, instance, r);
+  } else {
+    std::int32_t capacity_deferred = 0;
+    r = buildCovering(vehicle, instance, r, 0, &capacity_deferred);
+    if (r.status == BuildStatus::kOk && capacity_deferred > 0 && config.crowded_shots_per_voxel > 0) {
+      if (const gtsp::Status s = begin(); s != gtsp::Status::kOk) {
+        r.status = BuildStatus::kInstanceError;
+        r.instance_status = s;
+        return r;
+      }
+      r = buildCovering(vehicle, instance, blank, config.crowded_shots_per_voxel, &capacity_deferred);
+      r.crowded = true;
+    }
+  }
   if (r.status != BuildStatus::kOk) return r;
   r.vertices = instance.vertexCount();
   if (r.clusters == 0) {
@@ -175,7 +197,22 @@ BuildReport GtspBuilder::buildPaper(const Eigen::Vector3d& vehicle, gtsp::Instan
   return r;
 }
 
-BuildReport GtspBuilder::buildCovering(const Eigen::Vector3d& vehicle, gtsp::Instance& instance, BuildReport r) {
+std::span<const std::int32_t> GtspBuilder::shotsToAdd(const VoxelCandidates& v, std::int32_t shot_cap) {
+  const std::span<const std::int32_t> all = gen_->shotsOfVoxel(v);
+  if (shot_cap <= 0 || all.size() <= static_cast<std::size_t>(shot_cap) || all.size() > voxel_shots_.size()) return all;
+  const auto shots = gen_->shots();
+  std::copy(all.begin(), all.end(), voxel_shots_.begin());
+  const auto first = voxel_shots_.begin(), keep = first + shot_cap, last = first + static_cast<std::ptrdiff_t>(all.size());
+  std::partial_sort(first, keep, last, [&](std::int32_t a, std::int32_t b) {
+    const std::int32_t ca = shots[static_cast<std::size_t>(a)].voxel_count, cb = shots[static_cast<std::size_t>(b)].voxel_count;
+    return ca > cb || (ca == cb && a < b);
+  });
+  return {voxel_shots_.data(), static_cast<std::size_t>(shot_cap)};
+}
+
+BuildReport GtspBuilder::buildCovering(const Eigen::Vector3d& vehicle, gtsp::Instance& instance, BuildReport r, std::int32_t shot_cap,
+                                       std::int32_t* capacity_deferred) {
+  *capacity_deferred = 0;
   const std::size_t n = orderVoxels(vehicle, true, r);
   const auto voxels = gen_->voxels();
   const auto shots = gen_->shots();
@@ -192,11 +229,13 @@ BuildReport GtspBuilder::buildCovering(const Eigen::Vector3d& vehicle, gtsp::Ins
     const VoxelCandidates& v = voxels[static_cast<std::size_t>(vi)];
     std::int32_t new_shots = 0;
     std::int64_t new_members = 0;
-    for (std::int32_t s : gen_->shotsOfVoxel(v)) {
-      if (shot_vertex_[static_cast<std::size_t>(s)] == -2) {
-        ++new_members;  // an added shot now also covers this cluster
-        continue;
-      }
+    // Every shot already selected that covers the voxel takes its cluster too; of the shots that
+    // cover it (all, or the best shot_cap) those not selected yet are added, with their memberships.
+    for (std::int32_t s : gen_->shotsOfVoxel(v))
+      if (shot_vertex_[static_cast<std::size_t>(s)] == -2) ++new_members;
+    const std::span<const std::int32_t> to_add = shotsToAdd(v, shot_cap);
+    for (std::int32_t s : to_add) {
+      if (shot_vertex_[static_cast<std::size_t>(s)] == -2) continue;
       ++new_shots;
       for (std::int32_t w : gen_->shotVoxels(shots[static_cast<std::size_t>(s)])) {
         if (w == vi || voxel_cluster_[static_cast<std::size_t>(w)] >= 0) ++new_members;
@@ -205,9 +244,10 @@ BuildReport GtspBuilder::buildCovering(const Eigen::Vector3d& vehicle, gtsp::Ins
     if (clusters + 1 > capacity_.max_clusters || vertices + new_shots > capacity_.max_vertices || memberships + new_members > max_members ||
         added + static_cast<std::size_t>(new_shots) > added_shots_.size()) {
       ++r.deferred_voxels;
+      ++*capacity_deferred;
       continue;
     }
-    for (std::int32_t s : gen_->shotsOfVoxel(v)) {
+    for (std::int32_t s : to_add) {
       if (shot_vertex_[static_cast<std::size_t>(s)] == -2) continue;
       shot_vertex_[static_cast<std::size_t>(s)] = -2;
       added_shots_[added++] = s;

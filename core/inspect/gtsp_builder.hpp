@@ -36,6 +36,11 @@ struct BuildConfig {
   // Cost of one stop in metres (Instance::addVisitCost): the time a picture takes (arrive, settle,
   // trigger) at cruise speed. 0: the paper's pure distance.
   double visit_cost_m = 0.0;
+  // Covering: when the instance cannot hold the pictures of every voxel (the nearest voxels fill
+  // it and the rest is deferred), it is built again with at most this many pictures per voxel,
+  // those covering the most voxels, so that the tour reaches further round the structure instead
+  // of ending where the capacity did. 0: never (the nearest voxels with all their pictures).
+  std::int32_t crowded_shots_per_voxel = 0;
 };
 
 enum class BuildStatus : std::uint8_t {
@@ -55,6 +60,7 @@ struct BuildReport {
   std::int32_t vertices = 0;       // including the start vertex
   std::int32_t uninspectable_voxels = 0;
   std::int32_t deferred_voxels = 0;  // had candidates but did not fit the capacity
+  bool crowded = false;              // built again with crowded_shots_per_voxel (covering)
   std::int32_t pending_voxels = 0;   // not yet processed by the generator (anytime, paper only)
 };
 
@@ -95,7 +101,10 @@ class GtspBuilder {
 
  private:
   BuildReport buildPaper(const Eigen::Vector3d& vehicle, gtsp::Instance& instance, BuildReport r);
-  BuildReport buildCovering(const Eigen::Vector3d& vehicle, gtsp::Instance& instance, BuildReport r);
+  // shot_cap > 0: each voxel brings at most that many of its shots (most voxels covered first).
+  BuildReport buildCovering(const Eigen::Vector3d& vehicle, gtsp::Instance& instance, BuildReport r, std::int32_t shot_cap,
+                            std::int32_t* capacity_deferred);
+  std::span<const std::int32_t> shotsToAdd(const VoxelCandidates& v, std::int32_t shot_cap);
   std::size_t orderVoxels(const Eigen::Vector3d& vehicle, bool need_shots, BuildReport& r);
 
   gtsp::Capacity capacity_;
@@ -114,6 +123,7 @@ class GtspBuilder {
   std::vector<double> dist2_;
   std::vector<std::int32_t> local_pairs_;
   std::vector<std::int32_t> added_shots_;
+  std::vector<std::int32_t> voxel_shots_;  // a voxel's shots, best first (shot_cap)
   std::vector<gtsp::ClusterId> cluster_list_;
   mutable std::vector<std::uint8_t> seen_;
 };

@@ -483,7 +483,9 @@ void InspectionPlanner::beginIteration(bool frontier) {
 
 void InspectionPlanner::stepBuild() {
   const inspect::BuildReport r =
-      builder_.build(generator_, vehicle_.position_enu_m, {settings_.reduction, true, settings_.stop_cost_m}, instance_);
+      builder_.build(generator_, vehicle_.position_enu_m,
+                     {settings_.reduction, true, settings_.stop_cost_m, settings_.crowded_shots_per_voxel}, instance_);
+  if (r.crowded) ++counters_.crowded_builds;
   if (!iterations_.empty()) {
     IterationRecord& rec = iterations_.back();
     rec.bn_voxels = static_cast<std::int32_t>(generator_.voxels().size());

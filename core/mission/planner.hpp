@@ -57,6 +57,7 @@ struct PlannerSettings {
   // kPaper: the paper's reduction exactly, a vertex per (viewpoint, BN voxel) pair (Solver).
   inspect::Reduction reduction = inspect::Reduction::kCovering;
   std::int32_t max_gtsp_vertices = 3000;
+  std::int32_t crowded_shots_per_voxel = 4;  // BuildConfig::crowded_shots_per_voxel (0: off)
   double stop_cost_m = 0.0;           // one picture stop in metres of flight (BuildConfig::visit_cost_m)
   // Each iteration's solve starts from the stops of the current tour not flown yet (the one being
   // flown to first), kept in order and repaired (TourSolver::warmStartPartial), instead of a
@@ -158,6 +159,7 @@ struct PlannerCounters {
   std::uint64_t legs_blocked = 0;         // of which found structure mapped across it: the executive stopped
   std::uint64_t leg_check_lookups = 0;    // map lookups those checks made
   std::uint64_t warm_starts = 0;          // iterations whose solve started from the previous tour
+  std::uint64_t crowded_builds = 0;       // instances built again with crowded_shots_per_voxel (capacity full)
   std::uint64_t warm_struck_left_out = 0; // stops left out of that seed: their leg had failed once (budget_strikes)
   std::uint64_t frontier_targets_tried = 0;
   std::uint64_t snapshot_failures = 0;

@@ -31,6 +31,7 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.candidates.ground_z_m = p.map.ground_height_m;
   s.book = inspect::bookConfigFromParams(p);
   s.max_gtsp_vertices = static_cast<std::int32_t>(p.planner.max_gtsp_vertices);
+  s.crowded_shots_per_voxel = static_cast<std::int32_t>(p.planner.crowded_shots_per_voxel);
   s.stop_cost_m = p.planner.stop_cost_s * p.vehicle.max_speed_m_s;
   s.warm_start = p.planner.warm_start;
   s.leg_check_period_s = p.planner.leg_check_period_s;

@@ -163,6 +163,44 @@ TEST_F(Reductions, SmallCapacityTakesTheNearestVoxelsAndDefersTheRest) {
   }
 }
 
+// An instance too small for every voxel's pictures is built again with at most
+// crowded_shots_per_voxel per voxel: it then holds more voxels; one with room is built once.
+TEST_F(Reductions, ACrowdedInstanceTakesFewerPicturesPerVoxelToReachMoreVoxels) {
+  constexpr gtsp::Capacity small{40, 64, 0};
+  gtsp::Instance inst(small);
+  GtspBuilder b(small, cfg_);
+  const BuildReport all = b.build(*gen_, test::kVehicle, {Reduction::kCovering, true, 0.0, 0}, inst);
+  ASSERT_EQ(all.status, BuildStatus::kOk);
+  EXPECT_FALSE(all.crowded);
+  ASSERT_GT(all.deferred_voxels, 0);
+  const BuildReport two = b.build(*gen_, test::kVehicle, {Reduction::kCovering, true, 0.0, 2}, inst);
+  ASSERT_EQ(two.status, BuildStatus::kOk);
+  EXPECT_EQ(two.instance_status, gtsp::Status::kOk);
+  EXPECT_TRUE(two.crowded);
+  EXPECT_GT(two.clusters, all.clusters) << "fewer pictures per voxel: more voxels in the same capacity";
+  EXPECT_LE(inst.vertexCount(), small.max_vertices);
+  EXPECT_EQ(two.clusters + two.deferred_voxels + two.uninspectable_voxels, static_cast<std::int32_t>(gen_->voxels().size()));
+  // Each picture kept still inspects what it claims, and a solved tour covers every cluster.
+  gtsp::SolverConfig sc;
+  sc.capacity = small;
+  gtsp::CoverSolver solver(sc);
+  ASSERT_EQ(solver.load(inst), gtsp::Status::kOk);
+  exec::Budget budget = exec::Budget::work(2'000'000);
+  const gtsp::SolveResult res = solver.solve(budget);
+  ASSERT_EQ(res.status, gtsp::Status::kOk);
+  EXPECT_EQ(inst.checkTour(res.tour), gtsp::Status::kOk);
+  EXPECT_EQ(static_cast<std::int32_t>(checkViewpoints(b, res.tour).size()), two.clusters);
+  // With room for everything the crowded setting changes nothing.
+  gtsp::Instance big_a(kCap), big_b(kCap);
+  GtspBuilder ba(kCap, cfg_), bb(kCap, cfg_);
+  const BuildReport ra = ba.build(*gen_, test::kVehicle, {Reduction::kCovering, true, 0.0, 0}, big_a);
+  const BuildReport rb = bb.build(*gen_, test::kVehicle, {Reduction::kCovering, true, 0.0, 2}, big_b);
+  ASSERT_EQ(ra.deferred_voxels, 0);
+  EXPECT_FALSE(rb.crowded);
+  EXPECT_EQ(ra.clusters, rb.clusters);
+  EXPECT_EQ(big_a.vertexCount(), big_b.vertexCount());
+}
+
 TEST_F(Reductions, NotReadyNothingToInspectAndAnytimeUse) {
   GtspBuilder b(kCap, cfg_);
   gtsp::Instance inst(kCap);

@@ -801,7 +801,7 @@ int main(int argc, char** argv) {
     const auto u = pl->uninspectable();
     for (std::size_t i = 0; i < u.size() && i < 2000; ++i) r << (i ? ", " : "") << "[" << u[i].i << ", " << u[i].j << ", " << u[i].k << "]";
     r << "], \"uninspectable_count\": " << u.size() << ", \"legs\": " << pl->counters().legs
-      << ", \"frontier_legs\": " << pl->counters().frontier_legs << ", \"look_turns\": " << pl->counters().look_turns << ", \"lazy_updates\": " << pl->counters().lazy_updates << ", \"warm_starts\": " << pl->counters().warm_starts << ", \"warm_struck_left_out\": " << pl->counters().warm_struck_left_out << ", \"leg_snapshots\": " << pl->counters().leg_snapshots << ", \"leg_checks\": " << pl->counters().leg_checks << ", \"leg_check_lookups\": " << pl->counters().leg_check_lookups
+      << ", \"frontier_legs\": " << pl->counters().frontier_legs << ", \"look_turns\": " << pl->counters().look_turns << ", \"lazy_updates\": " << pl->counters().lazy_updates << ", \"warm_starts\": " << pl->counters().warm_starts << ", \"crowded_builds\": " << pl->counters().crowded_builds << ", \"build_failures\": " << pl->counters().build_failures << ", \"warm_struck_left_out\": " << pl->counters().warm_struck_left_out << ", \"leg_snapshots\": " << pl->counters().leg_snapshots << ", \"leg_checks\": " << pl->counters().leg_checks << ", \"leg_check_lookups\": " << pl->counters().leg_check_lookups
       << ", \"leg_plan_failures\": " << pl->counters().leg_plan_failures << ", \"blacklisted\": " << pl->counters().blacklisted
       << ", \"booked_voxels\": " << pl->book().counters().voxels_inspected
       << ", \"planned_voxels\": " << pl->counters().planned_voxels << ", \"planned_voxels_hit\": " << pl->counters().planned_voxels_hit
