@@ -2,6 +2,8 @@
 // vertex per cluster (paper) / cover every cluster (covering), with viewpoints that inspect what
 // they claim; the covering tour is no longer than the paper's.
 #include <set>
+#include <span>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -17,6 +19,26 @@ namespace {
 using gtsp::VertexId;
 
 constexpr gtsp::Capacity kCap{600, 64, 0};
+
+// A fresh SolverT (gtsp::Solver or gtsp::CoverSolver) loaded with the instance and given `work`
+// units, or warm-started from `warm` first; its tour, checked feasible, and cost.
+struct Solved {
+  gtsp::Cost cost = gtsp::kInfiniteCost;
+  std::vector<VertexId> tour;
+};
+template <class SolverT>
+Solved solveFresh(const gtsp::Instance& inst, const gtsp::Capacity& cap, std::uint64_t work, std::span<const VertexId> warm = {}) {
+  gtsp::SolverConfig sc;
+  sc.capacity = cap;
+  SolverT solver(sc);
+  EXPECT_EQ(solver.load(inst), gtsp::Status::kOk);
+  if (!warm.empty()) EXPECT_EQ(solver.warmStart(warm), gtsp::Status::kOk);
+  exec::Budget budget = exec::Budget::work(work);
+  const gtsp::SolveResult res = solver.solve(budget);
+  EXPECT_EQ(res.status, gtsp::Status::kOk);
+  EXPECT_EQ(inst.checkTour(res.tour), gtsp::Status::kOk);
+  return {res.cost, std::vector<VertexId>(res.tour.begin(), res.tour.end())};
+}
 
 class Reductions : public ::testing::Test {
  protected:
@@ -72,14 +94,8 @@ TEST_F(Reductions, PaperReductionTourVisitsOneVertexPerCluster) {
     EXPECT_GT(inst.clusterSize(c), 0);
     EXPECT_LE(inst.clusterSize(c), gen_->voxels()[static_cast<std::size_t>(vi)].candidates);
   }
-  gtsp::SolverConfig sc;
-  sc.capacity = kCap;
-  gtsp::Solver solver(sc);
-  ASSERT_EQ(solver.load(inst), gtsp::Status::kOk);
-  exec::Budget budget = exec::Budget::work(3'000'000);
-  const gtsp::SolveResult res = solver.solve(budget);
-  ASSERT_EQ(res.status, gtsp::Status::kOk);
-  EXPECT_EQ(inst.checkTour(res.tour), gtsp::Status::kOk);
+  const Solved res = solveFresh<gtsp::Solver>(inst, kCap, 3'000'000);
+  ASSERT_FALSE(res.tour.empty());
   EXPECT_EQ(res.tour[0], 0);
   EXPECT_EQ(res.tour.size(), static_cast<std::size_t>(inst.clusterCount()));
   std::set<gtsp::ClusterId> clusters;
@@ -107,20 +123,10 @@ TEST_F(Reductions, CoveringTourCoversAllAndIsNoLongerThanThePapers) {
   EXPECT_EQ(cover.model(), gtsp::ClusterModel::kCovering);
   EXPECT_EQ(cover.clusterCount(), paper.clusterCount());
   EXPECT_LT(cover.vertexCount(), paper.vertexCount());
-  gtsp::SolverConfig sc;
-  sc.capacity = kCap;
-  gtsp::Solver ps(sc);
-  ASSERT_EQ(ps.load(paper), gtsp::Status::kOk);
-  exec::Budget b1 = exec::Budget::work(3'000'000);
-  const gtsp::SolveResult pr = ps.solve(b1);
-  ASSERT_EQ(pr.status, gtsp::Status::kOk);
-
-  gtsp::CoverSolver cs(sc);
-  ASSERT_EQ(cs.load(cover), gtsp::Status::kOk);
-  exec::Budget b2 = exec::Budget::work(3'000'000);
-  const gtsp::SolveResult cr = cs.solve(b2);
-  ASSERT_EQ(cr.status, gtsp::Status::kOk);
-  EXPECT_EQ(cover.checkTour(cr.tour), gtsp::Status::kOk);
+  const Solved pr = solveFresh<gtsp::Solver>(paper, kCap, 3'000'000);
+  const Solved cr = solveFresh<gtsp::CoverSolver>(cover, kCap, 3'000'000);
+  ASSERT_FALSE(pr.tour.empty());
+  ASSERT_FALSE(cr.tour.empty());
   EXPECT_EQ(cr.tour[0], 0);
   const std::set<std::int32_t> covered = checkViewpoints(cb, cr.tour);
   EXPECT_EQ(covered.size(), static_cast<std::size_t>(rc.clusters));
@@ -134,11 +140,7 @@ TEST_F(Reductions, CoveringTourCoversAllAndIsNoLongerThanThePapers) {
   mapped.resize(n);
   EXPECT_EQ(cover.checkTour(mapped), gtsp::Status::kOk);
   EXPECT_LE(cover.tourCost(mapped), pr.cost + 1e-9);
-  gtsp::CoverSolver warm(sc);
-  ASSERT_EQ(warm.load(cover), gtsp::Status::kOk);
-  ASSERT_EQ(warm.warmStart(mapped), gtsp::Status::kOk);
-  exec::Budget b3 = exec::Budget::work(1'000'000);
-  EXPECT_LE(warm.solve(b3).cost, pr.cost + 1e-9);
+  EXPECT_LE(solveFresh<gtsp::CoverSolver>(cover, kCap, 1'000'000, mapped).cost, pr.cost + 1e-9);
 }
 
 TEST_F(Reductions, SmallCapacityTakesTheNearestVoxelsAndDefersTheRest) {
@@ -181,14 +183,7 @@ TEST_F(Reductions, ACrowdedInstanceTakesFewerPicturesPerVoxelToReachMoreVoxels) 
   EXPECT_LE(inst.vertexCount(), small.max_vertices);
   EXPECT_EQ(two.clusters + two.deferred_voxels + two.uninspectable_voxels, static_cast<std::int32_t>(gen_->voxels().size()));
   // Each picture kept still inspects what it claims, and a solved tour covers every cluster.
-  gtsp::SolverConfig sc;
-  sc.capacity = small;
-  gtsp::CoverSolver solver(sc);
-  ASSERT_EQ(solver.load(inst), gtsp::Status::kOk);
-  exec::Budget budget = exec::Budget::work(2'000'000);
-  const gtsp::SolveResult res = solver.solve(budget);
-  ASSERT_EQ(res.status, gtsp::Status::kOk);
-  EXPECT_EQ(inst.checkTour(res.tour), gtsp::Status::kOk);
+  const Solved res = solveFresh<gtsp::CoverSolver>(inst, small, 2'000'000);
   EXPECT_EQ(static_cast<std::int32_t>(checkViewpoints(b, res.tour).size()), two.clusters);
   // With room for everything the crowded setting changes nothing.
   gtsp::Instance big_a(kCap), big_b(kCap);
