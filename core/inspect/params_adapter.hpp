@@ -34,6 +34,7 @@ inline CandidateConfig candidateConfigFromParams(const config::Params& p) {
   c.reach_clearance_m = p.vehicle.radius_m + p.vehicle.reach_margin_m;
   c.max_per_face = static_cast<std::int32_t>(p.planner.max_viewpoints_per_face);
   c.half_voxel_fallback = p.planner.half_voxel_viewpoints;
+  c.polar_fallback = p.planner.polar_viewpoints;
   return c;
 }
 

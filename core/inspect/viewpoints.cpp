@@ -68,6 +68,7 @@ void KeySet::clear() {
 CandidateConfig normalizedConfig(const CandidateConfig& config) {
   CandidateConfig c = config;
   c.max_per_face = std::max<std::int32_t>(c.max_per_face, 1);
+  c.max_polar_per_face = std::max<std::int32_t>(c.max_polar_per_face, 1);
   c.max_voxels = std::max<std::size_t>(c.max_voxels, 1);
   if (c.max_faces == 0) c.max_faces = 3 * c.max_voxels;
   if (c.max_candidates == 0) c.max_candidates = std::min<std::size_t>(c.max_faces * static_cast<std::size_t>(c.max_per_face), std::size_t{1} << 17);
@@ -97,7 +98,7 @@ ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(
     const double c_vox = std::ceil(2.0 * config_.clearance_m / res_m_) + 1.0;
     clearance_cost_ = static_cast<std::uint64_t>(std::min(c_vox * c_vox * c_vox, 1e9));
   }
-  cells = std::max<std::size_t>(cells, 1);
+  cells = std::max<std::size_t>(cells, config_.polar_fallback ? std::size_t{kPolarSamplesMax} : std::size_t{1});
   max_kept_ = config_.max_candidates;
 
   infra_.reserve(config_.max_voxels);
@@ -118,7 +119,7 @@ ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(
   pos_pairs_.assign(pairs_.size(), 0);
   assigned_.assign(pairs_.size(), 0);
   stamp_.assign(config_.max_voxels, -1);
-  off_centre_kept_.resize(config_.half_voxel_fallback ? std::min<std::size_t>(config_.max_positions, 4096) : 0);
+  off_centre_kept_.resize(config_.half_voxel_fallback || config_.polar_fallback ? std::min<std::size_t>(config_.max_positions, 4096) : 0);
   observe_pairs_.resize(config_.max_observations);
   observe_order_.resize(config_.observe_per_voxel > 0 ? config_.max_voxels : 0);
   observe_chosen_.resize(config_.observe_per_voxel > 0 ? 256 : 0);
@@ -250,7 +251,18 @@ GeneratorPhase ViewpointGenerator::step(exec::Budget& budget) {
   return phase_;
 }
 
-std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_coverage, bool half_lattice) {
+bool ViewpointGenerator::blacklisted(PositionKey key, map::VoxelIndex v) const {
+  if (blacklist_ == nullptr) return false;
+  if (blacklist_->contains(key)) return true;
+  if (isPolarKey(key) && blacklist_->contains(polarRegionKey(v))) return true;
+  const PositionKey block = neighbourhoodBlockKey(key);
+  if (block == 0) return false;
+  return blacklist_->contains(block) || (halfStepsOfKey(key) != 0 && blacklist_->contains(positionKey(v)));
+}
+
+std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_coverage, Lattice lattice) {
+  if (lattice == Lattice::kPolar) return enumeratePolarCells(face);
+  const bool half_lattice = lattice == Lattice::kHalf;
   const int a = faceAxis(face.face), s = faceSign(face.face);
   const int b = (a + 1) % 3, c = (a + 2) % 3;
   const Eigen::Vector3d centre = faceCentre(face, res_m_);
@@ -302,8 +314,7 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
         if (for_coverage) {
           const std::int32_t p = lookupPosition(key);
           if (p < 0 || !positions_[static_cast<std::size_t>(p)].kept) continue;
-        } else if (blacklist_ != nullptr &&
-                   (blacklist_->contains(key) || (half != 0 && (blacklist_->contains(positionKey(v)) || blacklist_->contains(halfLatticeBlockKey(key)))))) {
+        } else if (blacklisted(key, v)) {
           ++counters_.blacklisted;
           continue;
         }
@@ -325,6 +336,39 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
   return n;
 }
 
+std::size_t ViewpointGenerator::enumeratePolarCells(const FaceRef& face) {
+  const Eigen::Vector3d centre = faceCentre(face, res_m_);
+  std::size_t n_cells = 0;
+  forEachPolarSample(face, plan_view_, config_.margin_position_m, res_m_, [&](std::uint32_t sample, const Eigen::Vector3d& q_m) {
+    ++counters_.cells;
+    charge(1);
+    const auto idx = map::indexAt(q_m, res_m_);
+    if (!idx) return;
+    const CameraPose pose = aimCamera(config_.camera, q_m, centre);
+    const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q_m, pose.axis_enu);
+    if (!chk.inspected() || !withinPositionMargin(chk)) return;
+    ++counters_.cells_geometric;
+    const PositionKey key = polarKey(face.voxel, static_cast<int>(face.face), sample);
+    if (blacklisted(key, *idx)) {
+      ++counters_.blacklisted;
+      return;
+    }
+    if (n_cells >= cells_.size()) {
+      ++counters_.cells_overflow;
+      return;
+    }
+    Cell& cell = cells_[n_cells++];
+    cell.index = *idx;
+    cell.key = key;
+    cell.q_m = q_m;
+    cell.pose = pose;
+    cell.check = chk;
+    cell.mind2 = 0.0;
+    cell.state = 0;
+  });
+  return n_cells;
+}
+
 void ViewpointGenerator::candidatesForVoxel(std::size_t vi) {
   VoxelCandidates& v = voxels_[vi];
   std::int32_t total = 0;
@@ -342,22 +386,30 @@ void ViewpointGenerator::candidatesForFace(std::size_t fi) {
   fc.pair_begin = static_cast<std::int32_t>(kept_n_);
   fc.pair_count = 0;
   fc.cells = 0;
-  const bool squeezed = candidatesOnLattice(fi, false);
+  bool squeezed = candidatesOnLattice(fi, Lattice::kCentres);
   // Only where the centres fail for want of a place between mapped surfaces: unmapped space in
   // front of a face is no better on a finer lattice (it waits for the LiDAR).
-  if (fc.pair_count != 0 || !config_.half_voxel_fallback) return;
+  if (fc.pair_count != 0 || !(config_.half_voxel_fallback || config_.polar_fallback)) return;
   if (!squeezed) {
     ++counters_.half_voxel_skipped;
     return;
   }
-  ++counters_.half_voxel_faces;
-  candidatesOnLattice(fi, true);
-  counters_.half_voxel_kept += static_cast<std::uint64_t>(fc.pair_count);
+  if (config_.half_voxel_fallback) {
+    ++counters_.half_voxel_faces;
+    squeezed = candidatesOnLattice(fi, Lattice::kHalf);
+    counters_.half_voxel_kept += static_cast<std::uint64_t>(fc.pair_count);
+    if (fc.pair_count != 0 || !squeezed) return;
+  }
+  if (config_.polar_fallback) {
+    ++counters_.polar_faces;
+    candidatesOnLattice(fi, Lattice::kPolar);
+    counters_.polar_kept += static_cast<std::uint64_t>(fc.pair_count);
+  }
 }
 
-bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, bool half_lattice) {
+bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, Lattice lattice) {
   FaceCandidates& fc = faces_[fi];
-  const std::size_t n = enumerateCells(fc.ref, false, half_lattice);
+  const std::size_t n = enumerateCells(fc.ref, false, lattice);
   fc.cells += static_cast<std::int32_t>(n);
   if (n == 0) return true;
   bool squeezed = false;
@@ -368,7 +420,7 @@ bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, bool half_lattice) 
   auto verify = [&](Cell& cell) -> std::int32_t {
     ++counters_.verified;
     std::int32_t p = lookupPosition(cell.key);
-    if (p < 0) p = insertPosition(cell.index, cell.key);
+    if (p < 0) p = insertPosition(cell.index, cell.key, cell.q_m);
     if (p < 0) {
       ++counters_.positions_overflow;
       return -1;
@@ -399,7 +451,7 @@ bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, bool half_lattice) 
     pr.distance_m = static_cast<float>(cell.check.distance_m);
     pr.cone_angle_rad = static_cast<float>(cell.check.cone_angle_rad);
     CandidatePosition& pos = positions_[static_cast<std::size_t>(p)];
-    if (!pos.kept && halfStepsOfKey(pos.key) != 0 && off_centre_n_ < off_centre_kept_.size()) off_centre_kept_[off_centre_n_++] = p;
+    if (!pos.kept && (halfStepsOfKey(pos.key) != 0 || isPolarKey(pos.key)) && off_centre_n_ < off_centre_kept_.size()) off_centre_kept_[off_centre_n_++] = p;
     pos.kept = true;
     ++fc.pair_count;
     ++counters_.kept;
@@ -437,7 +489,8 @@ bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, bool half_lattice) 
     if (cells_[i].state == 0) heap_.push_back({cells_[i].mind2, static_cast<std::int32_t>(i)});
   }
   std::make_heap(heap_.begin(), heap_.end(), HeapLess{});
-  while (!heap_.empty() && fc.pair_count < config_.max_per_face) {
+  const std::int32_t cap = lattice == Lattice::kPolar ? std::min(config_.max_per_face, config_.max_polar_per_face) : config_.max_per_face;
+  while (!heap_.empty() && fc.pair_count < cap) {
     std::pop_heap(heap_.begin(), heap_.end(), HeapLess{});
     const HeapEntry top = heap_.back();
     heap_.pop_back();
@@ -463,7 +516,7 @@ void ViewpointGenerator::coverageForVoxel(std::size_t vi) {
   const VoxelCandidates& v = voxels_[vi];
   for (std::int32_t f = v.face_begin; f < v.face_begin + v.face_count; ++f) {
     const FaceCandidates& fc = faces_[static_cast<std::size_t>(f)];
-    const std::size_t n = enumerateCells(fc.ref, true, false);
+    const std::size_t n = enumerateCells(fc.ref, true, Lattice::kCentres);
     for (std::size_t i = 0; i < n; ++i) {
       const Cell& cell = cells_[i];
       addCoverPair(lookupPosition(cell.key), f, cell.pose, cell.check);
@@ -756,7 +809,7 @@ void ViewpointGenerator::observeVoxel(std::size_t vi) {
           const PositionKey key = positionKey(*sidx);
           if ((observed_ != nullptr && observed_->contains(key)) || (blacklist_ != nullptr && blacklist_->contains(key))) continue;
           std::int32_t p = lookupPosition(key);
-          if (p < 0) p = insertPosition(*sidx, key);
+          if (p < 0) p = insertPosition(*sidx, key, sc);
           if (p < 0) {
             ++counters_.positions_overflow;
             return;
@@ -822,7 +875,7 @@ std::int32_t ViewpointGenerator::lookupPosition(PositionKey key) const {
   }
 }
 
-std::int32_t ViewpointGenerator::insertPosition(map::VoxelIndex index, PositionKey key) {
+std::int32_t ViewpointGenerator::insertPosition(map::VoxelIndex index, PositionKey key, const Eigen::Vector3d& q_m) {
   if (position_n_ >= positions_.size()) return -1;
   std::size_t s = hashKey(key) & position_mask_;
   while (position_slots_[s] >= 0) s = (s + 1) & position_mask_;
@@ -832,6 +885,7 @@ std::int32_t ViewpointGenerator::insertPosition(map::VoxelIndex index, PositionK
   pos = CandidatePosition{};
   pos.index = index;
   pos.key = key;
+  pos.q_m = q_m;
   return p;
 }
 
@@ -855,7 +909,7 @@ bool ViewpointGenerator::clearanceOk(std::int32_t position) {
     const Eigen::Vector3d q = positionEnuM(position);
     if (map_->isKnownFree(q, config_.clearance_m, config_.reach_clearance_m)) {
       pos.clearance = kClearanceFree;
-    } else if (!config_.half_voxel_fallback) {
+    } else if (!config_.half_voxel_fallback && !config_.polar_fallback) {
       pos.clearance = kClearanceBlocked;  // only the fallback asks why
     } else {
       // Why not: unmapped space in the ball (the first unknown voxel ends the walk), or only

@@ -25,8 +25,11 @@
 // resumes where it stopped. The map must not change between begin() and the end of the run.
 // Memory: everything is allocated in the constructor for CandidateConfig's capacities; begin() and
 // step() do not allocate. Overflow of any capacity is rejected and counted (CandidateCounters).
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <numbers>
 #include <optional>
 #include <span>
 #include <vector>
@@ -55,6 +58,33 @@ inline std::uint8_t halfStepsOfKey(PositionKey key) { return static_cast<std::ui
 // A blacklist entry for all seven half-lattice points of a voxel (bit 51): one of them proven
 // unreachable, its neighbours half a voxel away in the same tight spot are not tried one by one.
 inline PositionKey halfLatticeBlockKey(PositionKey key) { return (key & ((PositionKey{1} << 48) - 1)) | (PositionKey{1} << 51); }
+// A polar position (polar_fallback) is off every lattice: a point on a face's own sample set
+// (distances across the band times directions in the cone, as the SITL's inspectability check
+// samples them). Its key is the face's voxel in the low 48 bits, bit 52, the face in bits 53..55
+// and the sample in bits 56..63 (0..254; 255 is the block entry of all the face's samples).
+inline constexpr PositionKey kPolarBit = PositionKey{1} << 52;
+inline constexpr std::uint32_t kPolarBlockSample = 255;
+inline PositionKey polarKey(map::VoxelIndex v, int face, std::uint32_t sample) {
+  return positionKey(v) | kPolarBit | (static_cast<PositionKey>(face & 7) << 53) | (static_cast<PositionKey>(sample & 0xFFu) << 56);
+}
+inline bool isPolarKey(PositionKey key) { return (key & kPolarBit) != 0; }
+// The blacklist entry that stands for a tight spot's neighbours: all half-lattice points of the
+// voxel, or all polar samples of the face; 0 for a voxel centre (it stands for itself).
+inline PositionKey neighbourhoodBlockKey(PositionKey key) {
+  if (isPolarKey(key)) return (key & ~(PositionKey{0xFF} << 56)) | (PositionKey{kPolarBlockSample} << 56);
+  if (halfStepsOfKey(key) != 0) return halfLatticeBlockKey(key);
+  return 0;
+}
+// The blacklist entry for every face's polar samples inside one block of kPolarRegionVoxels^3
+// voxels (bits 51 and 52), from the voxel a sample lies in. A polar sample no path reaches sits
+// in a pocket (inside a covered bridge, behind a truss) where the samples of the faces around it
+// have no path either; the face's own block entry alone lets the next face's be tried, and each
+// try costs a leg plan that fails.
+inline constexpr std::int32_t kPolarRegionVoxels = 4;
+inline PositionKey polarRegionKey(map::VoxelIndex containing) {
+  auto down = [](std::int32_t i) { return i >= 0 ? i / kPolarRegionVoxels : -((-i + kPolarRegionVoxels - 1) / kPolarRegionVoxels); };
+  return positionKey({down(containing.i), down(containing.j), down(containing.k)}) | (PositionKey{1} << 51) | kPolarBit;
+}
 // The position: the voxel's centre moved half a voxel along each axis whose bit is set.
 inline Eigen::Vector3d positionOf(map::VoxelIndex v, std::uint8_t half_steps, double resolution_m) {
   Eigen::Vector3d q = map::centerOf(v, resolution_m);
@@ -65,6 +95,46 @@ inline Eigen::Vector3d positionOf(map::VoxelIndex v, std::uint8_t half_steps, do
 inline map::VoxelIndex voxelOfKey(PositionKey key) {
   return {static_cast<std::int32_t>((key >> 32) & 0xFFFF) - map::kKeyOffset, static_cast<std::int32_t>((key >> 16) & 0xFFFF) - map::kKeyOffset,
           static_cast<std::int32_t>(key & 0xFFFF) - map::kKeyOffset};
+}
+
+// The polar sample set of face `face` (polar_fallback), in sample order: fn(sample, q_m) for
+// each of at most kPolarDistances distances across plan_view's band with margin_position_m taken
+// off both ends (pulled in by 1 mm; half a voxel apart or more, both ends included) times the
+// normal and kPolarRings rings of kPolarRingAzimuths x ring directions, in the cone left at that
+// distance once asin(margin_position_m / d) is taken off (x 0.999). Sample numbers run on
+// through skipped directions, so a number always names the same point.
+inline constexpr int kPolarDistances = 13, kPolarRings = 2, kPolarRingAzimuths = 6;
+inline constexpr int kPolarDirections = 1 + kPolarRingAzimuths * kPolarRings * (kPolarRings + 1) / 2;
+inline constexpr int kPolarSamplesMax = kPolarDistances * kPolarDirections;
+static_assert(kPolarSamplesMax < 255, "a sample number fits 8 bits, 255 is the block entry");
+template <class Fn>
+void forEachPolarSample(const FaceRef& face, const ViewModel& plan_view, double margin_position_m, double resolution_m, Fn&& fn) {
+  const double t = margin_position_m > 0 ? margin_position_m : 0.0;
+  const double lo = plan_view.min_m + t + 1e-3, hi = plan_view.max_m - t - 1e-3;
+  if (!(hi >= lo)) return;
+  const double step = std::max(0.5 * resolution_m, (hi - lo) / (kPolarDistances - 1));
+  const int a = faceAxis(face.face);
+  const Eigen::Vector3d n = faceNormal(face.face);
+  Eigen::Vector3d t1 = Eigen::Vector3d::Zero(), t2 = Eigen::Vector3d::Zero();
+  t1[(a + 1) % 3] = 1.0;
+  t2[(a + 2) % 3] = 1.0;
+  const Eigen::Vector3d centre = faceCentre(face, resolution_m);
+  std::uint32_t sample = 0;
+  for (int di = 0; di < kPolarDistances; ++di) {
+    const double d = di == kPolarDistances - 1 || lo + di * step >= hi ? hi : lo + di * step;
+    const double margin = t > 0 ? (d > t ? std::asin(t / d) : std::numbers::pi / 2) : 0.0;
+    const double cone = 0.999 * (plan_view.cone_rad - margin);
+    for (int q = 0; q <= kPolarRings; ++q) {
+      const int m = q == 0 ? 1 : q * kPolarRingAzimuths;
+      const double theta = cone * q / kPolarRings;
+      for (int k = 0; k < m; ++k, ++sample) {
+        if (q > 0 && !(cone > 0)) continue;
+        const double phi = 2.0 * std::numbers::pi * k / m;
+        fn(sample, Eigen::Vector3d(centre + d * (std::cos(theta) * n + std::sin(theta) * (std::cos(phi) * t1 + std::sin(phi) * t2))));
+      }
+    }
+    if (d >= hi) break;
+  }
 }
 
 // Fixed-capacity set of position keys (open addressing, no allocation after construction).
@@ -113,6 +183,15 @@ struct CandidateConfig {
   // deck and a roof) often has its only valid positions off the centres. Off by default: those
   // positions are in tight spots, and in clutter the legs to them fail (core/inspect/README.md).
   bool half_voxel_fallback = false;  // planner.half_voxel_viewpoints
+  // A face no lattice point can inspect, for want of a place between mapped surfaces, tries its
+  // own polar samples last: distances across the band (at most 13, 0.5 voxel apart) times the
+  // cone's normal and two rings of 6 and 12 directions, each aimed straight at the face centre.
+  // The SITL's inspectability check samples the same way, so a face it finds inspectable only
+  // off the lattice gets a viewpoint too.
+  bool polar_fallback = false;  // planner.polar_viewpoints
+  // Polar candidates kept per face (and max_per_face): each kept one is an off-centre position the
+  // coverage pass tries against every face, and a vertex of the instance.
+  std::int32_t max_polar_per_face = 4;
   // Planning margin: candidates satisfy the rule shrunk by these (and so the exact rule too). The
   // flown position's error is margin_position_m's; these cover what is left, the pose estimate
   // against the truth (in the SITL: at most 0.014 m and 0.27 deg) and rounding.
@@ -174,6 +253,7 @@ inline constexpr std::uint8_t kClearanceUntested = 0, kClearanceFree = 1, kClear
 struct CandidatePosition {
   map::VoxelIndex index;
   PositionKey key = 0;
+  Eigen::Vector3d q_m = Eigen::Vector3d::Zero();  // where it is (a lattice point or a polar sample)
   std::uint8_t clearance = 0;  // kClearance*: known free with clearance, or why not
   bool kept = false;           // kept by at least one face
   std::int32_t shot_begin = 0;
@@ -224,6 +304,8 @@ struct CandidateCounters {
   std::uint64_t half_voxel_faces = 0;   // faces that fell back to the half-voxel lattice
   std::uint64_t half_voxel_kept = 0;    // candidates kept from it
   std::uint64_t half_voxel_skipped = 0; // faces with no centre left to the LiDAR (unmapped space in front)
+  std::uint64_t polar_faces = 0;        // faces that fell back to their polar samples
+  std::uint64_t polar_kept = 0;         // candidates kept from them
   std::uint64_t uninspectable_voxels = 0;
   std::uint64_t cover_pairs = 0;
   std::uint64_t shots = 0;
@@ -271,10 +353,7 @@ class ViewpointGenerator {
   std::span<const std::int32_t> shotsOfVoxel(const VoxelCandidates& v) const { return {voxel_shots_.data() + v.shot_begin, static_cast<std::size_t>(v.shot_count)}; }
   // A shot containing kept pair p (-1 before the shots phase or if none was stored).
   std::int32_t homeShot(std::int32_t pair) const { return pair >= 0 && static_cast<std::size_t>(pair) < kept_n_ ? home_shot_[static_cast<std::size_t>(pair)] : -1; }
-  Eigen::Vector3d positionEnuM(std::int32_t position) const {
-    const CandidatePosition& pos = positions_[static_cast<std::size_t>(position)];
-    return positionOf(pos.index, halfStepsOfKey(pos.key), res_m_);
-  }
+  Eigen::Vector3d positionEnuM(std::int32_t position) const { return positions_[static_cast<std::size_t>(position)].q_m; }
   std::optional<std::int32_t> findPosition(PositionKey key) const;
   const CandidateCounters& counters() const { return counters_; }
   // Heap taken at construction (all of it; nothing is allocated later).
@@ -297,9 +376,16 @@ class ViewpointGenerator {
     std::int32_t cell;
   };
 
-  // Cells of the face's cone/band box that pass the geometry: voxel centres, or (half_lattice) the
+  // Where a face's cells come from: the voxel centres, the half-voxel lattice's other points, or
+  // the face's own polar samples.
+  enum class Lattice : std::uint8_t { kCentres, kHalf, kPolar };
+  // Cells of the face's cone/band box that pass the geometry: voxel centres, or (kHalf) the
   // half-voxel lattice's other points.
-  std::size_t enumerateCells(const FaceRef& face, bool for_coverage, bool half_lattice);
+  std::size_t enumerateCells(const FaceRef& face, bool for_coverage, Lattice lattice);
+  // The face's polar samples that pass the geometry with the margins (kPolar).
+  std::size_t enumeratePolarCells(const FaceRef& face);
+  // Blacklisted: the key, its voxel centre (half-lattice points) or its neighbourhood entry.
+  bool blacklisted(PositionKey key, map::VoxelIndex v) const;
   // Kept off-centre positions that inspect face f (the coverage pass's half-lattice part).
   void coverageOffCentre(std::int32_t f);
   void addCoverPair(std::int32_t position, std::int32_t face, const CameraPose& pose, const ViewCheck& chk);
@@ -307,7 +393,7 @@ class ViewpointGenerator {
   void candidatesForFace(std::size_t f);
   // One lattice's selection for face f; true when it kept nothing and a finer lattice may help (no
   // cell passed the geometry, or one failed the clearance only on mapped surfaces).
-  bool candidatesOnLattice(std::size_t f, bool half_lattice);
+  bool candidatesOnLattice(std::size_t f, Lattice lattice);
   void coverageForVoxel(std::size_t v);
   bool prepareShots();
   void shotsForPosition(std::size_t p);
@@ -323,7 +409,7 @@ class ViewpointGenerator {
   bool observes(const Eigen::Vector3d& sensor, const Eigen::Vector3d& target);
   // Position table.
   std::int32_t lookupPosition(PositionKey key) const;
-  std::int32_t insertPosition(map::VoxelIndex index, PositionKey key);
+  std::int32_t insertPosition(map::VoxelIndex index, PositionKey key, const Eigen::Vector3d& q_m);
   bool clearanceOk(std::int32_t position);
   bool lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m);
   bool fovOk(const CameraPose& pose, std::int32_t position, std::int32_t face) const;

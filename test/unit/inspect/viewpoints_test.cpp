@@ -319,6 +319,104 @@ TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLatti
   EXPECT_GT(kept_off, 0u);
 }
 
+TEST(CandidatesSpecial, AFaceNoLatticePointCanInspectFallsBackToItsPolarSamples) {
+  // The band of the half-lattice test (2.1-2.4 m, no margins), the half-voxel lattice off: no
+  // voxel centre is in the band and the cone of a wall face, but the face's own samples are (the
+  // normal at 2.101 m first). Each is aimed at the face and passes the exact rule from where it is.
+  const map::SemanticMap& m = sharedWallMap(1.0);
+  CandidateConfig cfg = wallConfig(1.0, 4);
+  cfg.view = ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
+  cfg.margin_distance_m = cfg.margin_cone_rad = cfg.margin_fov_rad = 0.0;
+  ViewpointGenerator centres(cfg);
+  runToDone(centres, m);
+  cfg.polar_fallback = true;
+  ViewpointGenerator polar(cfg);
+  runToDone(polar, m);
+  ASSERT_EQ(centres.faces().size(), polar.faces().size());
+  const MapOccupancy occ(m);
+  std::size_t rescued = 0, front_faces = 0, empty = 0;
+  for (std::size_t f = 0; f < polar.faces().size(); ++f) {
+    const FaceCandidates& fc = centres.faces()[f];
+    const FaceCandidates& fp = polar.faces()[f];
+    if (fp.ref.face == map::Face::kNegX) ++front_faces;
+    if (fc.pair_count > 0) {
+      ASSERT_EQ(fp.pair_count, fc.pair_count) << "a face with a centre keeps the centres' candidates";
+      continue;
+    }
+    ++empty;
+    if (fp.pair_count > 0) ++rescued;
+    for (std::int32_t k = fp.pair_begin; k < fp.pair_begin + fp.pair_count; ++k) {
+      const ViewPair& p = polar.pairs()[static_cast<std::size_t>(k)];
+      const CandidatePosition& pos = polar.positions()[static_cast<std::size_t>(p.position)];
+      const Eigen::Vector3d q = polar.positionEnuM(p.position);
+      ASSERT_TRUE(isPolarKey(pos.key));
+      EXPECT_EQ(halfStepsOfKey(pos.key), 0);
+      EXPECT_EQ(voxelOfKey(pos.key), fp.ref.voxel) << "a polar key names its face's voxel";
+      EXPECT_EQ(static_cast<int>((pos.key >> 53) & 7u), static_cast<int>(fp.ref.face));
+      EXPECT_TRUE(m.isKnownFree(q, cfg.clearance_m));
+      const ViewCheck chk = checkFaceView(cfg.view, 1.0, fp.ref, q, opticalAxis(p.pose.yaw_enu_rad, p.pose.pitch_rad), occ);
+      EXPECT_EQ(chk.verdict, ViewVerdict::kInspected) << toString(chk.verdict);
+      EXPECT_GE(chk.distance_m, 2.1);
+      EXPECT_LE(chk.distance_m, 2.4);
+    }
+  }
+  ASSERT_GT(front_faces, 10u);
+  EXPECT_GT(rescued, front_faces / 2) << "the wall's front faces have their normal in the band";
+  EXPECT_EQ(polar.counters().polar_faces, empty);
+  EXPECT_GT(polar.counters().polar_kept, 0u);
+  EXPECT_EQ(centres.counters().polar_faces, 0u);
+  EXPECT_LT(polar.uninspectableCount(), centres.uninspectableCount());
+  // One face's block entry takes all its samples out; the other faces keep theirs.
+  PositionKey off = 0;
+  std::int32_t off_face = -1;
+  for (const FaceCandidates& fp : polar.faces()) {
+    if (fp.pair_count == 0) continue;
+    const PositionKey key = polar.positions()[static_cast<std::size_t>(polar.pairs()[static_cast<std::size_t>(fp.pair_begin)].position)].key;
+    if (!isPolarKey(key)) continue;
+    off = key;
+    off_face = static_cast<std::int32_t>(&fp - polar.faces().data());
+    break;
+  }
+  ASSERT_NE(off, 0u);
+  ASSERT_NE(neighbourhoodBlockKey(off), off);
+  ViewpointBlacklist bl(16);
+  ASSERT_TRUE(bl.add(neighbourhoodBlockKey(off)));
+  ViewpointGenerator again(cfg);
+  runToDone(again, m, &bl);
+  ASSERT_EQ(again.faces().size(), polar.faces().size());
+  EXPECT_EQ(again.faces()[static_cast<std::size_t>(off_face)].pair_count, 0);
+  EXPECT_GT(again.counters().blacklisted, 0u);
+  EXPECT_EQ(again.counters().polar_kept + static_cast<std::uint64_t>(polar.faces()[static_cast<std::size_t>(off_face)].pair_count),
+            polar.counters().polar_kept);
+  // max_polar_per_face caps a face's polar candidates (the lattice's keep max_per_face): each
+  // face keeps a prefix of the farthest-point order, so the same faces are rescued.
+  CandidateConfig one = cfg;
+  one.max_polar_per_face = 1;
+  ViewpointGenerator capped(one);
+  runToDone(capped, m);
+  std::size_t capped_rescued = 0;
+  for (std::size_t f = 0; f < capped.faces().size(); ++f) {
+    const FaceCandidates& fk = capped.faces()[f];
+    if (centres.faces()[f].pair_count > 0) continue;
+    EXPECT_LE(fk.pair_count, 1);
+    capped_rescued += fk.pair_count > 0;
+    if (fk.pair_count == 1 && polar.faces()[f].pair_count > 0) {
+      EXPECT_EQ(capped.positions()[static_cast<std::size_t>(capped.pairs()[static_cast<std::size_t>(fk.pair_begin)].position)].key,
+                polar.positions()[static_cast<std::size_t>(polar.pairs()[static_cast<std::size_t>(polar.faces()[f].pair_begin)].position)].key);
+    }
+  }
+  EXPECT_EQ(capped_rescued, rescued);
+  EXPECT_LT(capped.counters().polar_kept, polar.counters().polar_kept);
+  // Deterministic: the same map gives the same positions.
+  ViewpointGenerator twice(cfg);
+  runToDone(twice, m);
+  ASSERT_EQ(twice.positions().size(), polar.positions().size());
+  for (std::size_t p = 0; p < polar.positions().size(); ++p) {
+    EXPECT_EQ(twice.positions()[p].key, polar.positions()[p].key);
+    EXPECT_EQ(twice.positions()[p].q_m, polar.positions()[p].q_m);
+  }
+}
+
 TEST(CandidatesSpecial, FacesInFrontOfUnmappedSpaceDoNotFallBack) {
   // One sparse scan: the wall's faces are exposed (a ray reached the voxel in front) but much of the
   // space in front is unmapped. A finer lattice cannot help there, so the fallback stays off for
