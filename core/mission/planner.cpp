@@ -760,8 +760,13 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
   }
   if (blameGoal(s.key)) {
     if (s.key != 0) blacklist_.add(s.key);
-    // An off-centre point sits in a tight spot: its voxel's other half-lattice points go with it.
-    if (s.key != 0 && inspect::halfStepsOfKey(s.key) != 0) blacklist_.add(inspect::halfLatticeBlockKey(s.key));
+    // An off-centre point sits in a tight spot: its voxel's other half-lattice points, or its
+    // face's other polar samples, go with it.
+    if (const inspect::PositionKey block = inspect::neighbourhoodBlockKey(s.key); s.key != 0 && block != 0) blacklist_.add(block);
+    // A polar sample's pocket: every face's samples around it.
+    if (inspect::isPolarKey(s.key)) {
+      if (const auto v = map::indexAt(s.position_enu_m, map_.resolutionM())) blacklist_.add(inspect::polarRegionKey(*v));
+    }
     ++counters_.blacklisted;
   }
   if (stuck_count_ >= settings_.stuck_failures && planRetreat()) {
@@ -798,6 +803,10 @@ void InspectionPlanner::noteMissedVoxel(map::VoxelIndex v) {
 
 bool InspectionPlanner::blameGoal(inspect::PositionKey key) {
   if (!startSideFailure(counters_.last_leg_failure)) return true;  // the goal itself is blocked, unknown or outside
+  // A polar sample is off every lattice, in a pocket by construction: no path there is taken as
+  // the goal's fault, not a sign that the vehicle is stuck (covered_bridge: polar samples inside
+  // the roofed deck, reached only through its ends, cost a retreat every third failure).
+  if (inspect::isPolarKey(key)) return true;
   if ((vehicle_.position_enu_m - stuck_origin_).norm() > 1.0) {
     stuck_origin_ = vehicle_.position_enu_m;
     stuck_count_ = 0;
@@ -817,10 +826,17 @@ bool InspectionPlanner::planRetreat() {
   // within its clearance) is left the way it was reached, which was just flown: those crumbs are
   // trusted. From a free start each segment must be free (something may have been seen since).
   // The track back from here; `trusted` takes every crumb in reach, else each segment is checked.
+  // The track is walked for at most kRetreatTrackFactor x retreat_m: one that folds back on
+  // itself (legs to and fro in a corridor, earlier retreats) never gets retreat_m away, and walking
+  // all of it flew 95 s back (covered_bridge with polar viewpoints). The leg then ends at the
+  // walked crumb farthest from here. (An ordinary track took 3.0 x to get retreat_m away.)
+  constexpr double kRetreatTrackFactor = 4.0;
   auto walk = [&](bool trusted) {
     pending_leg_.point_count = 0;
     pending_leg_.push(here);
     Eigen::Vector3d prev = here;
+    double track_m = 0.0, far2 = 0.0;
+    std::int32_t far_points = 1;
     for (std::size_t n = 1; n <= crumb_count_ && pending_leg_.point_count < kMaxLegPoints; ++n) {
       const Eigen::Vector3d& c = breadcrumbs_[(crumb_head_ + cap - n) % cap];
       if ((c - here).squaredNorm() < 1e-12) continue;  // the crumb it stands on
@@ -828,11 +844,15 @@ bool InspectionPlanner::planRetreat() {
           (!trusted && !checker_.segmentFree(toMotion(prev), toMotion(c)))) {
         break;
       }
+      track_m += (c - prev).norm();
+      if (track_m > kRetreatTrackFactor * settings_.retreat_m) break;
       pending_leg_.push(c);
       prev = c;
+      if ((c - here).squaredNorm() > far2) far2 = (c - here).squaredNorm(), far_points = pending_leg_.point_count;
       if ((c - here).norm() >= settings_.retreat_m) break;
     }
-    return prev;
+    pending_leg_.point_count = far_points;
+    return pending_leg_.points_enu_m[static_cast<std::size_t>(far_points - 1)];
   };
   const bool start_blocked = !checker_.pointFree(toMotion(here));
   Eigen::Vector3d prev = walk(start_blocked);

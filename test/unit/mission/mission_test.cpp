@@ -270,6 +270,30 @@ TEST(InspectionPlanner, BacksOutAlongItsTrackWhenLegPlansKeepRunningOutOfBudget)
   EXPECT_EQ(leg.stop.position_enu_m, leg.points_enu_m[leg.point_count - 1]);
 }
 
+TEST(InspectionPlanner, BacksOutNoFurtherThanFourRetreatsAlongATrackThatFoldsBack) {
+  // To and fro along x = 3.5 between y = -2.5 and 2.5, then to where the planner gets stuck
+  // (3.5, -0.5, 3.5): no crumb of the last 40 m is retreat_m (4 m) away, so walking the track
+  // until one is flew 39 m back. The walk stops after 4 x retreat_m of track and the leg ends at
+  // the farthest crumb walked (a crumb near y = 2.5: crumbs are a metre apart).
+  RetreatRig r;
+  r.fly(Eigen::Vector3d(3.5, -2.5, 3.5));
+  for (int lap = 0; lap < 4; ++lap) {
+    r.fly(Eigen::Vector3d(3.5, 2.5, 3.5));
+    r.fly(Eigen::Vector3d(3.5, -2.5, 3.5));
+  }
+  r.fly(Eigen::Vector3d(3.5, -0.5, 3.5));
+  const Leg leg = r.untilRetreat();
+  ASSERT_EQ(r.p->counters().retreats, 1u);
+  ASSERT_GE(leg.point_count, 3);
+  r.expectOnTrackReversed(leg);
+  EXPECT_LE(leg.lengthM(), 4.0 * r.s.retreat_m);
+  double farthest = 0.0;
+  for (std::int32_t i = 0; i < leg.point_count; ++i) farthest = std::max(farthest, (leg.points_enu_m[i] - r.v.position_enu_m).norm());
+  EXPECT_EQ(leg.stop.position_enu_m, leg.points_enu_m[leg.point_count - 1]);
+  EXPECT_DOUBLE_EQ((leg.stop.position_enu_m - r.v.position_enu_m).norm(), farthest);
+  EXPECT_GE(farthest, 2.0);
+}
+
 TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClearance) {
   // The way in passed 0.5 m from the corner of the pillar's voxel (x 5-6, y -3 to -2), inside
   // the 0.7 m clearance; the vehicle now sits where it is free. The checked track back ends 1 m
