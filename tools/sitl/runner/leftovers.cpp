@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/inspect/viewpoints.hpp"
 #include "core/map/voxel.hpp"
 
 namespace gatsbi::sitl {
@@ -35,8 +36,22 @@ bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams
   return false;
 }
 
+// With the polar fallback, the generator's own polar samples of face f (its planning view and
+// capture tolerance) are offered too: one of them passes the rule in the truth, with the clearance.
+bool polarWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, const PolarSampling& polar) {
+  const inspect::FaceRef ref{toMap(f.voxel), static_cast<map::Face>(static_cast<int>(f.dir))};
+  const Vec3 c = truth.faceCentre(f);
+  bool found = false;
+  inspect::forEachPolarSample(ref, polar.plan_view, polar.margin_position_m, truth.resolution_m(), [&](std::uint32_t, const Eigen::Vector3d& p) {
+    if (found) return;
+    const double d = (p - c).norm();
+    if (d > 0 && faceInspectedBy(truth, f, p, (c - p) / d, view) && truth.positionFree(p, clearance_m)) found = true;
+  });
+  return found;
+}
+
 int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, const map::SemanticMap& onboard,
-              const ViewParams& view, double clearance_m, bool half_lattice) {
+              const ViewParams& view, double clearance_m, bool half_lattice, const PolarSampling* polar) {
   const map::VoxelIndex across = map::neighbour(toMap(f.voxel), static_cast<int>(f.dir));
   if (onboard.label(across) != map::Label::kFree) return kFaceNotFree;
   int occupied = 0, unknown = 0;
@@ -49,7 +64,9 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
   if (occupied > 0) return kWitnessOccupied;
   if (unknown > 0) return kWitnessUnknown;
   if (!onboard.lineOfSight(witness, truth.faceCentre(f), toMap(f.voxel))) return kSightBlocked;
-  if (!latticeWitness(truth, f, view, clearance_m, half_lattice)) return kGridOnlyOff;
+  if (!latticeWitness(truth, f, view, clearance_m, half_lattice) && (polar == nullptr || !polarWitness(truth, f, view, clearance_m, *polar))) {
+    return kGridOnlyOff;
+  }
   return kMapOk;
 }
 
@@ -58,7 +75,7 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
 LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
                                   std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
                                   std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
-                                  const ViewParams& view, double clearance_m, bool half_lattice) {
+                                  const ViewParams& view, double clearance_m, bool half_lattice, const PolarSampling* polar) {
   LeftoverReasons out;
   for (std::size_t f = 0; f < faces.size();) {
     std::size_t end = f;
@@ -69,7 +86,7 @@ LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelF
       int best = -1;
       for (std::size_t g = f; g < end; ++g)
         if (inspectable[g].inspectable)
-          best = std::max(best, faceStage(truth, faces[g], inspectable[g].witness_enu_m, onboard, view, clearance_m, half_lattice));
+          best = std::max(best, faceStage(truth, faces[g], inspectable[g].witness_enu_m, onboard, view, clearance_m, half_lattice, polar));
       switch (best) {
         case kFaceNotFree: ++out.face_not_free; break;
         case kWitnessOccupied: ++out.witness_occupied; break;

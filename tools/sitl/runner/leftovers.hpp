@@ -12,13 +12,15 @@
 //   sight_blocked   the onboard map blocks the line of sight from the witness to the face centre;
 //   grid_only_off   the witness passes everything in the onboard map, but no position the generator
 //                   offers (voxel centres, and with half_lattice the half-voxel lattice it falls
-//                   back to, planner.half_voxel_viewpoints) passes the rule in the truth itself;
+//                   back to, planner.half_voxel_viewpoints; with polar its polar samples,
+//                   planner.polar_viewpoints) passes the rule in the truth itself;
 //   map_ok          such a position passes in the truth and the witness in the onboard map:
 //                   the planner could have planned it (given up, blacklisted, or out of time).
 #include <cstdint>
 #include <span>
 #include <vector>
 
+#include "core/inspect/view.hpp"
 #include "core/map/semantic_map.hpp"
 #include "tools/sitl/world/voxels.hpp"
 
@@ -33,11 +35,19 @@ struct LeftoverReasons {
   std::uint64_t map_ok = 0;
 };
 
+// The generator's polar samples (planner.polar_viewpoints): its planning view (the configured one
+// shrunk by the planning margins) and its capture tolerance.
+struct PolarSampling {
+  inspect::ViewModel plan_view;
+  double margin_position_m = 0.0;
+};
+
 // faces / inspectability as computeInspectable gave them (sorted by voxel); face_done[f] != 0 when
 // face f's voxel was inspected. Only voxels the onboard map labels BN are counted.
 LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
                                   std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
                                   std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
-                                  const ViewParams& view, double clearance_m, bool half_lattice);
+                                  const ViewParams& view, double clearance_m, bool half_lattice,
+                                  const PolarSampling* polar = nullptr);
 
 }  // namespace gatsbi::sitl

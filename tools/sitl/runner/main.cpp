@@ -777,9 +777,12 @@ int main(int argc, char** argv) {
       ++left_by_label[static_cast<std::size_t>(l)];
     }
   }
+  const sitl::PolarSampling polar{planner_candidates.view.shrunk(planner_candidates.margin_distance_m, planner_candidates.margin_cone_rad,
+                                                                 planner_candidates.margin_fov_rad),
+                                  planner_candidates.margin_position_m};
   const sitl::LeftoverReasons why_left =
       sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, clearance_m,
-                              params.planner.half_voxel_viewpoints);
+                              params.planner.half_voxel_viewpoints, params.planner.polar_viewpoints ? &polar : nullptr);
   const std::string sha = fileSha256(log_path);
   const auto& mc = topo.semanticMap().counts();
   const double inspected_pct = counts.inspectable_voxels == 0 ? 0.0 : 100.0 * inspected_voxels / counts.inspectable_voxels;
