@@ -32,7 +32,9 @@ Solved solveFresh(const gtsp::Instance& inst, const gtsp::Capacity& cap, std::ui
   sc.capacity = cap;
   SolverT solver(sc);
   EXPECT_EQ(solver.load(inst), gtsp::Status::kOk);
-  if (!warm.empty()) EXPECT_EQ(solver.warmStart(warm), gtsp::Status::kOk);
+  if (!warm.empty()) {
+    EXPECT_EQ(solver.warmStart(warm), gtsp::Status::kOk);
+  }
   exec::Budget budget = exec::Budget::work(work);
   const gtsp::SolveResult res = solver.solve(budget);
   EXPECT_EQ(res.status, gtsp::Status::kOk);
