@@ -1,0 +1,131 @@
+// The leftovers classifier (result.json uninspected_bn_why) on a 3 m cube of infrastructure that
+// the onboard map has seen from one side only.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numbers>
+#include <vector>
+
+#include "core/map/semantic_map.hpp"
+#include "tools/sitl/runner/leftovers.hpp"
+#include "tools/sitl/world/scenes.hpp"
+#include "tools/sitl/world/voxels.hpp"
+
+namespace gatsbi::sitl {
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+class Leftovers : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    MeshBuilder m;
+    m.box(Vec3(1.5, 1.5, 1.5), Vec3(1.45, 1.45, 1.45));  // voxels 0..2 on each axis
+    world_.addTriangles(m.triangles());
+    world_.build();
+    auto g = VoxelGrid::build(world_, {});
+    ASSERT_TRUE(g) << g.error();
+    truth_.emplace(std::move(*g));
+
+    // The onboard map: the cube's +x side (x = 2.95) scanned from 4.5 m in front of it. The space
+    // in front is carved free; the other sides stay unknown.
+    map::MapConfig mc;
+    mc.resolution_m = 1.0;
+    mc.memory_mib = 16;
+    onboard_.emplace(mc);
+    std::vector<Eigen::Vector3f> pts;
+    for (int a = 0; a < 30; ++a)
+      for (int b = 0; b < 30; ++b) pts.emplace_back(2.95f, 0.05f + 0.1f * static_cast<float>(a), 0.05f + 0.1f * static_cast<float>(b));
+    const std::vector<map::PointClass> cls(pts.size(), map::PointClass::kInfrastructure);
+    for (int scan = 0; scan < 3; ++scan) onboard_->integrateScan({Eigen::Vector3d(7.5, 1.5, 1.5), pts, cls});
+    ASSERT_EQ(onboard_->label({2, 1, 1}), map::Label::kInfraUninspected);
+    ASSERT_EQ(onboard_->label({3, 1, 1}), map::Label::kFree);
+    ASSERT_EQ(onboard_->label({1, 1, 1}), map::Label::kUnknown);
+  }
+
+  // classifyLeftovers over the faces of one voxel, (2,1,1) unless told, that `keep` selects.
+  template <class Keep>
+  LeftoverReasons classify(const ViewParams& view, bool half_lattice, const PolarSampling* polar, Keep keep,
+                           VoxelKey voxel = {2, 1, 1}) {
+    std::vector<VoxelFace> faces;
+    for (const VoxelFace& f : truth_->exposedFaces())
+      if (f.voxel == voxel && keep(f)) faces.push_back(f);
+    EXPECT_FALSE(faces.empty());
+    InspectableOptions io;
+    io.view = view;
+    io.clearance_m = kClearanceM;
+    const auto insp = computeInspectable(*truth_, faces, io);
+    const std::vector<std::uint8_t> done(1, done_);
+    const std::vector<std::int32_t> face_voxel(faces.size(), 0);
+    return classifyLeftovers(*truth_, faces, insp, done, face_voxel, *onboard_, view, kClearanceM, half_lattice, polar);
+  }
+
+  static std::uint64_t total(const LeftoverReasons& r) {
+    return r.face_not_free + r.witness_occupied + r.witness_unknown + r.sight_blocked + r.grid_only_off + r.map_ok;
+  }
+
+  static constexpr double kClearanceM = 0.5;
+  World world_;
+  std::optional<VoxelGrid> truth_;
+  std::optional<map::SemanticMap> onboard_;
+  std::uint8_t done_ = 0;
+};
+
+TEST_F(Leftovers, AFaceSeenFromOutsideWithVoxelCentresInItsBandIsPlannable) {
+  const LeftoverReasons r = classify(ViewParams{}, false, nullptr, [](const VoxelFace& f) { return f.dir == FaceDir::kPosX; });
+  EXPECT_EQ(r.map_ok, 1u);
+  EXPECT_EQ(total(r), 1u);
+}
+
+TEST_F(Leftovers, AFaceAcrossUnknownSpaceIsNotExposed) {
+  // The top face of the voxel above: the scan never went above z = 2.95.
+  ASSERT_EQ(onboard_->label({2, 1, 2}), map::Label::kInfraUninspected);
+  ASSERT_EQ(onboard_->label({2, 1, 3}), map::Label::kUnknown);
+  const LeftoverReasons r = classify(ViewParams{}, false, nullptr, [](const VoxelFace& f) { return f.dir == FaceDir::kPosZ; }, {2, 1, 2});
+  EXPECT_EQ(r.face_not_free, 1u);
+  EXPECT_EQ(total(r), 1u);
+}
+
+TEST_F(Leftovers, TheVoxelTakesItsFurthestFace) {
+  // (2,1,2): its top face is not exposed in the map; its +x face is, but the clearance ball at the
+  // truth's witness (2 m out, z = 2.5) reaches into z >= 3, which the scan never saw.
+  const VoxelKey v{2, 1, 2};
+  const LeftoverReasons side = classify(ViewParams{}, false, nullptr, [](const VoxelFace& f) { return f.dir == FaceDir::kPosX; }, v);
+  EXPECT_EQ(side.witness_unknown, 1u);
+  EXPECT_EQ(total(side), 1u);
+  const LeftoverReasons both = classify(ViewParams{}, false, nullptr, [](const VoxelFace&) { return true; }, v);
+  EXPECT_EQ(both.witness_unknown, 1u);
+  EXPECT_EQ(total(both), 1u);
+}
+
+TEST_F(Leftovers, OnlyUninspectedVoxelsTheMapKnowsAsBnAreCounted) {
+  // (1,1,2)'s top face: the map has never seen the voxel.
+  EXPECT_EQ(total(classify(ViewParams{}, false, nullptr, [](const VoxelFace&) { return true; }, {1, 1, 2})), 0u);
+  done_ = 1;
+  EXPECT_EQ(total(classify(ViewParams{}, false, nullptr, [](const VoxelFace&) { return true; })), 0u);
+}
+
+TEST_F(Leftovers, ABandBetweenVoxelCentresIsGridOnlyUnlessPolarSamplesAreOffered) {
+  // 2.7–2.9 m within 10 deg: the centres in front lie 0.5, 1.5, 2.5, 3.5 m out along the normal,
+  // and the nearest ones off it at 2.69 m are 22 deg off. The truth's own samples (2.701 m on the
+  // normal) find the face inspectable; the generator's polar samples include that point.
+  ViewParams narrow;
+  narrow.min_m = 2.7;
+  narrow.max_m = 2.9;
+  narrow.cone_rad = 10.0 * kDeg;
+  auto px = [](const VoxelFace& f) { return f.dir == FaceDir::kPosX; };
+  const LeftoverReasons lattice = classify(narrow, false, nullptr, px);
+  EXPECT_EQ(lattice.grid_only_off, 1u);
+  EXPECT_EQ(total(lattice), 1u);
+  // The half-voxel lattice adds points 0.5 m apart along the normal (3.0 m): still outside.
+  EXPECT_EQ(classify(narrow, true, nullptr, px).grid_only_off, 1u);
+  const PolarSampling polar{inspect::ViewModel{narrow.cone_rad, narrow.min_m, narrow.max_m, narrow.half_fov_rad}, 0.0};
+  const LeftoverReasons with_polar = classify(narrow, false, &polar, px);
+  EXPECT_EQ(with_polar.map_ok, 1u);
+  EXPECT_EQ(total(with_polar), 1u);
+  // A capture tolerance that eats the band leaves no polar sample.
+  const PolarSampling tight{polar.plan_view, 0.15};
+  EXPECT_EQ(classify(narrow, false, &tight, px).grid_only_off, 1u);
+}
+
+}  // namespace
+}  // namespace gatsbi::sitl
