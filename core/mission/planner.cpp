@@ -613,7 +613,7 @@ void InspectionPlanner::stepLazy(exec::Budget& budget) {
     const auto vp = builder_.viewpoint(r.blacklisted);
     const inspect::PositionKey key = vp ? vp->position_key : 0;
     if (blameGoal(key)) {
-      if (key != 0) blacklist_.add(key);
+      blacklistPosition(key, vp ? vp->position_enu_m : vehicle_.position_enu_m);
       ++counters_.blacklisted;
     } else if (stuck_count_ >= settings_.stuck_failures && !leg_ready_) {
       planRetreat();
@@ -759,14 +759,7 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
     return;
   }
   if (blameGoal(s.key)) {
-    if (s.key != 0) blacklist_.add(s.key);
-    // An off-centre point sits in a tight spot: its voxel's other half-lattice points, or its
-    // face's other polar samples, go with it.
-    if (const inspect::PositionKey block = inspect::neighbourhoodBlockKey(s.key); s.key != 0 && block != 0) blacklist_.add(block);
-    // A polar sample's pocket: every face's samples around it.
-    if (inspect::isPolarKey(s.key)) {
-      if (const auto v = map::indexAt(s.position_enu_m, map_.resolutionM())) blacklist_.add(inspect::polarRegionKey(*v));
-    }
+    blacklistPosition(s.key, s.position_enu_m);
     ++counters_.blacklisted;
   }
   if (stuck_count_ >= settings_.stuck_failures && planRetreat()) {
@@ -798,6 +791,18 @@ void InspectionPlanner::noteMissedVoxel(map::VoxelIndex v) {
   if (++miss_count_[slot] >= settings_.max_voxel_misses) {
     given_up_.insert(key);
     ++counters_.voxels_given_up;
+  }
+}
+
+void InspectionPlanner::blacklistPosition(inspect::PositionKey key, const Eigen::Vector3d& position_enu_m) {
+  if (key == 0) return;
+  blacklist_.add(key);
+  // An off-centre point sits in a tight spot: its voxel's other half-lattice points, or its face's
+  // other polar samples, go with it.
+  if (const inspect::PositionKey block = inspect::neighbourhoodBlockKey(key); block != 0) blacklist_.add(block);
+  // A polar sample's pocket: every face's samples around it.
+  if (inspect::isPolarKey(key)) {
+    if (const auto v = map::indexAt(position_enu_m, map_.resolutionM())) blacklist_.add(inspect::polarRegionKey(*v));
   }
 }
 

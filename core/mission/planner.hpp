@@ -288,6 +288,8 @@ class InspectionPlanner final : public LegSource {
   bool stopStillUseful(const TourStop& s) const;
   // A leg plan failed: counts towards being stuck; true when the goal is to blame (blacklist it).
   bool blameGoal(inspect::PositionKey key);
+  // Blacklists a blamed stop's position, with its neighbourhood and (polar) its pocket's block.
+  void blacklistPosition(inspect::PositionKey key, const Eigen::Vector3d& position_enu_m);
   void noteMissedVoxel(map::VoxelIndex v);
   // Back along the breadcrumbs (see PlannerSettings::stuck_failures) into pending_leg_.
   bool planRetreat();
