@@ -161,7 +161,7 @@ constexpr std::array kSchema{
              "Candidate viewpoints kept per exposed face (the GTSP cluster size cap)."),
     flagParam(GATSBI_PARAM(planner, half_voxel_viewpoints), false,
               "A face no voxel centre can inspect tries the half-voxel lattice (faces seen only from a thin shell; costs legs in clutter)."),
-    flagParam(GATSBI_PARAM(planner, polar_viewpoints), false,
+    flagParam(GATSBI_PARAM(planner, polar_viewpoints), true,
               "A face no lattice point can inspect, between mapped surfaces, tries its own samples: distances across the band times directions in the cone, aimed at the face."),
     intParam(GATSBI_PARAM(planner, seed), "", 1, 0, kMaxSeed,
              "Seed of the planners' random generators."),

@@ -132,7 +132,7 @@ struct Params {
     std::uint32_t rrt_budget_ms = 0;
     std::uint32_t max_viewpoints_per_face = 0;
     bool half_voxel_viewpoints = false;
-    bool polar_viewpoints = false;
+    bool polar_viewpoints = true;
     std::uint64_t seed = 0;
     double horizon_m = 0.0;
     std::uint32_t max_voxels = 0;

@@ -188,7 +188,7 @@ struct CandidateConfig {
   // cone's normal and two rings of 6 and 12 directions, each aimed straight at the face centre.
   // The SITL's inspectability check samples the same way, so a face it finds inspectable only
   // off the lattice gets a viewpoint too.
-  bool polar_fallback = false;  // planner.polar_viewpoints
+  bool polar_fallback = true;  // planner.polar_viewpoints
   // Polar candidates kept per face (and max_per_face): each kept one is an off-centre position the
   // coverage pass tries against every face, and a vertex of the instance.
   std::int32_t max_polar_per_face = 4;

@@ -1,6 +1,7 @@
 // The two GTSP reductions on the mapped wall: feasible instances whose solved tours visit one
 // vertex per cluster (paper) / cover every cluster (covering), with viewpoints that inspect what
 // they claim; the covering tour is no longer than the paper's.
+#include <optional>
 #include <set>
 #include <span>
 #include <vector>
@@ -59,8 +60,13 @@ class Reductions : public ::testing::Test {
     std::set<std::int32_t> voxels;
     for (std::size_t i = 0; i < n; ++i) {
       EXPECT_GT(vps[i].pairs.size(), 0u);
-      // The key names the position: its voxel and half steps give the point back.
-      EXPECT_TRUE(positionOf(voxelOfKey(vps[i].position_key), halfStepsOfKey(vps[i].position_key), 1.0).isApprox(vps[i].position_enu_m));
+      // The key names the position: a lattice point's voxel and half steps give the point back; a
+      // polar sample's key finds the generator's position, which stores it.
+      const std::optional<std::int32_t> pos = gen_->findPosition(vps[i].position_key);
+      EXPECT_TRUE(pos && gen_->positionEnuM(*pos).isApprox(vps[i].position_enu_m));
+      if (!isPolarKey(vps[i].position_key)) {
+        EXPECT_TRUE(positionOf(voxelOfKey(vps[i].position_key), halfStepsOfKey(vps[i].position_key), 1.0).isApprox(vps[i].position_enu_m));
+      }
       for (std::int32_t p : vps[i].pairs) {
         const FaceCandidates& f = gen_->faces()[static_cast<std::size_t>(gen_->pairs()[static_cast<std::size_t>(p)].face)];
         EXPECT_TRUE(checkFaceView(cfg_.view, 1.0, f.ref, vps[i].position_enu_m, vps[i].pose.axis_enu, occ).inspected());

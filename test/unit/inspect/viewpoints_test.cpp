@@ -40,8 +40,14 @@ TEST_P(Candidates, EveryCandidateSatisfiesTheRuleClearanceAndCap) {
       EXPECT_EQ(m.label(pos.index), map::Label::kFree);
       EXPECT_TRUE(m.isKnownFree(q, cfg.clearance_m));
       EXPECT_TRUE(pos.kept);
-      EXPECT_EQ(pos.key, positionKey(pos.index, halfStepsOfKey(pos.key)));
-      EXPECT_EQ(voxelOfKey(pos.key), pos.index);
+      if (isPolarKey(pos.key)) {
+        // A polar sample's key names its face's voxel; the position lies in some free voxel.
+        EXPECT_EQ(voxelOfKey(pos.key), f.ref.voxel);
+        EXPECT_EQ(map::indexAt(q, r), std::optional<map::VoxelIndex>(pos.index));
+      } else {
+        EXPECT_EQ(pos.key, positionKey(pos.index, halfStepsOfKey(pos.key)));
+        EXPECT_EQ(voxelOfKey(pos.key), pos.index);
+      }
       EXPECT_TRUE(seen.insert(pos.key).second) << "a position twice for one face";
       // The exact rule, from the pose rebuilt from the stored yaw and pitch.
       const Eigen::Vector3d axis = opticalAxis(p.pose.yaw_enu_rad, p.pose.pitch_rad);
@@ -243,6 +249,7 @@ TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLatti
   cfg.view = ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
   cfg.margin_distance_m = cfg.margin_cone_rad = cfg.margin_fov_rad = 0.0;
   cfg.half_voxel_fallback = false;
+  cfg.polar_fallback = false;  // the lattices alone
   ViewpointGenerator centres(cfg);
   runToDone(centres, m);
   cfg.half_voxel_fallback = true;
@@ -327,6 +334,7 @@ TEST(CandidatesSpecial, AFaceNoLatticePointCanInspectFallsBackToItsPolarSamples)
   CandidateConfig cfg = wallConfig(1.0, 4);
   cfg.view = ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
   cfg.margin_distance_m = cfg.margin_cone_rad = cfg.margin_fov_rad = 0.0;
+  cfg.polar_fallback = false;
   ViewpointGenerator centres(cfg);
   runToDone(centres, m);
   cfg.polar_fallback = true;

@@ -195,12 +195,16 @@ PlannerSettings wallSceneSettings() {
 // evaluation plans with its own budget): as if the vehicle sat in a pocket the sampler cannot
 // leave. After stuck_failures of them it flies back along its own track.
 struct RetreatRig {
-  RetreatRig() : m(inspect::test::mapWallScene(1.0)), s(wallSceneSettings()) {
+  explicit RetreatRig(void (*tweak)(PlannerSettings&) = nullptr) : m(inspect::test::mapWallScene(1.0)), s(wallSceneSettings()) {
     s.gtsp_work_units = 200'000;
     s.legs.rrt.try_direct = false;
     s.leg_work_units = 1;
     s.stuck_failures = 3;
     s.retreat_m = 4.0;
+    // Lattice stops only: a polar stop whose leg fails is blamed at once and never counts towards
+    // being stuck (InspectionPlanner.BlamesAPolarStopAtOnce...).
+    s.candidates.polar_fallback = false;
+    if (tweak != nullptr) tweak(s);
     p = std::make_unique<InspectionPlanner>(s, *m);
     v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
     v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
@@ -292,6 +296,30 @@ TEST(InspectionPlanner, BacksOutNoFurtherThanFourRetreatsAlongATrackThatFoldsBac
   EXPECT_EQ(leg.stop.position_enu_m, leg.points_enu_m[leg.point_count - 1]);
   EXPECT_DOUBLE_EQ((leg.stop.position_enu_m - r.v.position_enu_m).norm(), farthest);
   EXPECT_GE(farthest, 2.0);
+}
+
+TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
+  // A band of 2.1-2.4 m with no margins: the wall's front faces are inspectable only from their
+  // polar samples (core/inspect's CandidatesSpecial test). Every leg runs out of budget.
+  RetreatRig r([](PlannerSettings& s) {
+    s.candidates.view = inspect::ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
+    s.candidates.margin_distance_m = s.candidates.margin_cone_rad = s.candidates.margin_fov_rad = 0.0;
+    s.candidates.polar_fallback = true;
+  });
+  r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
+  Leg leg;
+  for (int frame = 0; frame < 20'000 && r.p->counters().leg_plan_failures < 8 && r.p->counters().retreats == 0; ++frame) {
+    r.v.t_s += 0.01;
+    exec::Budget b = exec::Budget::work(2'000'000);
+    r.p->step(b);
+    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
+    for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
+  }
+  const PlannerCounters& c = r.p->counters();
+  ASSERT_GE(c.leg_plan_failures, 8u);
+  EXPECT_EQ(c.blacklisted, c.leg_plan_failures) << "each failed polar stop is blacklisted at once";
+  EXPECT_EQ(c.budget_strikes, 0u) << "and not merely struck";
+  EXPECT_EQ(c.retreats, 0u) << "polar failures do not count towards being stuck";
 }
 
 TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClearance) {
