@@ -318,18 +318,7 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
           ++counters_.blacklisted;
           continue;
         }
-        if (n >= cells_.size()) {
-          ++counters_.cells_overflow;
-          continue;
-        }
-        Cell& cell = cells_[n++];
-        cell.index = v;
-        cell.key = key;
-        cell.q_m = q;
-        cell.pose = pose;
-        cell.check = chk;
-        cell.mind2 = 0.0;
-        cell.state = 0;
+        pushCell(n, v, key, q, pose, chk);
       }
     }
   }
@@ -353,20 +342,25 @@ std::size_t ViewpointGenerator::enumeratePolarCells(const FaceRef& face) {
       ++counters_.blacklisted;
       return;
     }
-    if (n_cells >= cells_.size()) {
-      ++counters_.cells_overflow;
-      return;
-    }
-    Cell& cell = cells_[n_cells++];
-    cell.index = *idx;
-    cell.key = key;
-    cell.q_m = q_m;
-    cell.pose = pose;
-    cell.check = chk;
-    cell.mind2 = 0.0;
-    cell.state = 0;
+    pushCell(n_cells, *idx, key, q_m, pose, chk);
   });
   return n_cells;
+}
+
+void ViewpointGenerator::pushCell(std::size_t& n, map::VoxelIndex v, PositionKey key, const Eigen::Vector3d& q_m, const CameraPose& pose,
+                                  const ViewCheck& chk) {
+  if (n >= cells_.size()) {
+    ++counters_.cells_overflow;
+    return;
+  }
+  Cell& cell = cells_[n++];
+  cell.index = v;
+  cell.key = key;
+  cell.q_m = q_m;
+  cell.pose = pose;
+  cell.check = chk;
+  cell.mind2 = 0.0;
+  cell.state = 0;
 }
 
 void ViewpointGenerator::candidatesForVoxel(std::size_t vi) {

@@ -384,6 +384,8 @@ class ViewpointGenerator {
   std::size_t enumerateCells(const FaceRef& face, bool for_coverage, Lattice lattice);
   // The face's polar samples that pass the geometry with the margins (kPolar).
   std::size_t enumeratePolarCells(const FaceRef& face);
+  // Appends a cell to cells_ at n (counted in cells_overflow when full).
+  void pushCell(std::size_t& n, map::VoxelIndex v, PositionKey key, const Eigen::Vector3d& q_m, const CameraPose& pose, const ViewCheck& chk);
   // Blacklisted: the key, its voxel centre (half-lattice points) or its neighbourhood entry.
   bool blacklisted(PositionKey key, map::VoxelIndex v) const;
   // Kept off-centre positions that inspect face f (the coverage pass's half-lattice part).

@@ -240,16 +240,22 @@ TEST(CandidatesSpecial, ForwardCameraSeesTheWallsFrontNotItsTop) {
   EXPECT_EQ(top, 0u);
 }
 
+// The wall with a band of 2.1-2.4 m and no margins, both fallbacks off: voxel centres alone.
+CandidateConfig narrowBandWallConfig() {
+  CandidateConfig cfg = wallConfig(1.0, 4);
+  cfg.view = ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
+  cfg.margin_distance_m = cfg.margin_cone_rad = cfg.margin_fov_rad = 0.0;
+  cfg.half_voxel_fallback = false;
+  cfg.polar_fallback = false;
+  return cfg;
+}
+
 TEST(CandidatesSpecial, AFaceNoVoxelCentreCanInspectFallsBackToTheHalfVoxelLattice) {
   // A band of 2.1-2.4 m (no margins): in front of a wall face the voxel centres sit 1.5 and 2.5 m
   // out along the normal and a whole voxel aside, so none is in the band and the cone. The point
   // 2.0 m out and half a voxel aside in both lateral axes (a corner of the grid) is: 2.12 m, 19.5 deg.
   const map::SemanticMap& m = sharedWallMap(1.0);
-  CandidateConfig cfg = wallConfig(1.0, 4);
-  cfg.view = ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
-  cfg.margin_distance_m = cfg.margin_cone_rad = cfg.margin_fov_rad = 0.0;
-  cfg.half_voxel_fallback = false;
-  cfg.polar_fallback = false;  // the lattices alone
+  CandidateConfig cfg = narrowBandWallConfig();
   ViewpointGenerator centres(cfg);
   runToDone(centres, m);
   cfg.half_voxel_fallback = true;
@@ -331,10 +337,7 @@ TEST(CandidatesSpecial, AFaceNoLatticePointCanInspectFallsBackToItsPolarSamples)
   // voxel centre is in the band and the cone of a wall face, but the face's own samples are (the
   // normal at 2.101 m first). Each is aimed at the face and passes the exact rule from where it is.
   const map::SemanticMap& m = sharedWallMap(1.0);
-  CandidateConfig cfg = wallConfig(1.0, 4);
-  cfg.view = ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
-  cfg.margin_distance_m = cfg.margin_cone_rad = cfg.margin_fov_rad = 0.0;
-  cfg.polar_fallback = false;
+  CandidateConfig cfg = narrowBandWallConfig();
   ViewpointGenerator centres(cfg);
   runToDone(centres, m);
   cfg.polar_fallback = true;
