@@ -82,7 +82,7 @@ CandidateConfig normalizedConfig(const CandidateConfig& config) {
   return c;
 }
 
-ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(normalizedConfig(config)) {
+ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(normalizedConfig(config)), polar_on_(config_.polar_fallback) {
   res_m_ = config_.resolution_m;
   plan_view_ = config_.view.shrunk(config_.margin_distance_m, config_.margin_cone_rad, config_.margin_fov_rad);
 
@@ -383,7 +383,7 @@ void ViewpointGenerator::candidatesForFace(std::size_t fi) {
   bool squeezed = candidatesOnLattice(fi, Lattice::kCentres);
   // Only where the centres fail for want of a place between mapped surfaces: unmapped space in
   // front of a face is no better on a finer lattice (it waits for the LiDAR).
-  if (fc.pair_count != 0 || !(config_.half_voxel_fallback || config_.polar_fallback)) return;
+  if (fc.pair_count != 0 || !(config_.half_voxel_fallback || polar_on_)) return;
   if (!squeezed) {
     ++counters_.half_voxel_skipped;
     return;
@@ -394,7 +394,7 @@ void ViewpointGenerator::candidatesForFace(std::size_t fi) {
     counters_.half_voxel_kept += static_cast<std::uint64_t>(fc.pair_count);
     if (fc.pair_count != 0 || !squeezed) return;
   }
-  if (config_.polar_fallback) {
+  if (polar_on_) {
     ++counters_.polar_faces;
     candidatesOnLattice(fi, Lattice::kPolar);
     counters_.polar_kept += static_cast<std::uint64_t>(fc.pair_count);
@@ -903,7 +903,7 @@ bool ViewpointGenerator::clearanceOk(std::int32_t position) {
     const Eigen::Vector3d q = positionEnuM(position);
     if (map_->isKnownFree(q, config_.clearance_m, config_.reach_clearance_m)) {
       pos.clearance = kClearanceFree;
-    } else if (!config_.half_voxel_fallback && !config_.polar_fallback) {
+    } else if (!config_.half_voxel_fallback && !polar_on_) {
       pos.clearance = kClearanceBlocked;  // only the fallback asks why
     } else {
       // Why not: unmapped space in the ball (the first unknown voxel ends the walk), or only

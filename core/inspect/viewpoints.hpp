@@ -330,6 +330,10 @@ class ViewpointGenerator {
   explicit ViewpointGenerator(const CandidateConfig& config);
 
   const CandidateConfig& config() const { return config_; }
+  // Polar fallback at run time (only with config.polar_fallback; on from construction when that is
+  // set): off, the generator offers what it would without it. Set between runs, not within one.
+  void setPolarEnabled(bool on) { polar_on_ = on && config_.polar_fallback; }
+  bool polarEnabled() const { return polar_on_; }
   // Snapshot of the BN voxels (within the horizon of the vehicle); forgets the previous run.
   // observed: positions already flown to as observation stops (not offered again); skip_voxels:
   // BN voxels (keyed by positionKey of their index) left out, e.g. given up after missed pictures.
@@ -420,6 +424,7 @@ class ViewpointGenerator {
   void charge(std::uint64_t units) { work_ += units; }
 
   CandidateConfig config_;
+  bool polar_on_ = false;  // setPolarEnabled
   ViewModel plan_view_;
   double res_m_ = 1.0;
   const map::SemanticMap* map_ = nullptr;

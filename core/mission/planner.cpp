@@ -195,6 +195,7 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
       struck_(1 << 14),
       observed_(1 << 14),
       given_up_(1 << 14) {
+  if (settings_.defer_polar) generator_.setPolarEnabled(false);
   breadcrumbs_.resize(std::max<std::size_t>(settings.breadcrumb_capacity, 2));
   viewpoint_scratch_.resize(static_cast<std::size_t>(capacityFor(settings).max_vertices));
   tour_.reserve(viewpoint_scratch_.size());
@@ -507,7 +508,15 @@ void InspectionPlanner::stepBuild() {
   } else if (r.status != inspect::BuildStatus::kNothingToInspect) {
     ++counters_.build_failures;
   }
-  // Nothing with a viewpoint: explore (the frontier search decides whether the mission is over).
+  // Nothing with a viewpoint. Deferred polar viewpoints join now, in a new iteration at once.
+  const bool nothing = r.status == inspect::BuildStatus::kNothingToInspect || (r.status == inspect::BuildStatus::kOk && r.clusters == 0);
+  if (nothing && settings_.candidates.polar_fallback && !generator_.polarEnabled()) {
+    generator_.setPolarEnabled(true);
+    counters_.polar_joined_iteration = counters_.iterations + 1;
+    beginIteration(false);
+    return;
+  }
+  // Else explore (the frontier search decides whether the mission is over).
   stage_ = Stage::kFrontier;
   if (!iterations_.empty()) iterations_.back().frontier = true;
 }

@@ -106,6 +106,11 @@ struct PlannerSettings {
   // retreat_m in a straight line from where it got stuck, and replans there. A stop that failed
   // that way is blacklisted only once it has also failed from another place.
   std::int32_t stuck_failures = 3;
+  // With candidates.polar_fallback: polar viewpoints (core/inspect) join only in the first
+  // iteration that has nothing else to inspect, and stay on from then. Each one is a voxel or two in
+  // a pocket; offered from the start they pull the tour into pockets while easy voxels wait
+  // (inspection_world, an hour: 2795 voxels against 3896 without them).
+  bool defer_polar = true;
   // A BN voxel whose planned pictures missed it this many times is given up (0: never).
   std::int32_t max_voxel_misses = 3;
   double retreat_m = 10.0;
@@ -159,6 +164,7 @@ struct PlannerCounters {
   std::uint64_t legs_blocked = 0;         // of which found structure mapped across it: the executive stopped
   std::uint64_t leg_check_lookups = 0;    // map lookups those checks made
   std::uint64_t warm_starts = 0;          // iterations whose solve started from the previous tour
+  std::uint64_t polar_joined_iteration = 0;  // the iteration polar viewpoints joined in (defer_polar; 0: not yet)
   std::uint64_t crowded_builds = 0;       // instances built again with crowded_shots_per_voxel (capacity full)
   std::uint64_t warm_struck_left_out = 0; // stops left out of that seed: their leg had failed once (budget_strikes)
   std::uint64_t frontier_targets_tried = 0;
@@ -246,6 +252,8 @@ class InspectionPlanner final : public LegSource {
 
   Stage stage() const { return stage_; }
   const PlannerCounters& counters() const { return counters_; }
+  // Whether the viewpoint generator offers polar viewpoints now (PlannerSettings::defer_polar).
+  bool polarViewpointsOn() const { return generator_.polarEnabled(); }
   std::span<const IterationRecord> iterations() const { return iterations_; }
   double maxIterationComputeS() const { return max_iteration_s_; }
   double totalComputeS() const { return total_compute_s_; }

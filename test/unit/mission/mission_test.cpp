@@ -305,6 +305,7 @@ TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
     s.candidates.view = inspect::ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
     s.candidates.margin_distance_m = s.candidates.margin_cone_rad = s.candidates.margin_fov_rad = 0.0;
     s.candidates.polar_fallback = true;
+    s.defer_polar = false;  // from the first iteration
   });
   r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
   Leg leg;
@@ -320,6 +321,45 @@ TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
   EXPECT_EQ(c.blacklisted, c.leg_plan_failures) << "each failed polar stop is blacklisted at once";
   EXPECT_EQ(c.budget_strikes, 0u) << "and not merely struck";
   EXPECT_EQ(c.retreats, 0u) << "polar failures do not count towards being stuck";
+}
+
+// Steps the rig's planner, flying its legs, until it has flown `legs` of them (or 20 000 frames).
+void flyLegs(RetreatRig& r, std::uint64_t legs) {
+  Leg leg;
+  for (int frame = 0; frame < 20'000 && r.p->counters().legs < legs; ++frame) {
+    r.v.t_s += 0.01;
+    exec::Budget b = exec::Budget::work(2'000'000);
+    r.p->step(b);
+    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
+    for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
+  }
+}
+
+TEST(InspectionPlanner, DefersPolarViewpointsUntilNothingElseIsLeft) {
+  // The wall's usual band (2-5 m): voxel centres inspect it, and polar viewpoints stay off.
+  RetreatRig wide([](PlannerSettings& s) {
+    s.candidates.polar_fallback = true;
+    s.leg_work_units = 200'000;
+  });
+  EXPECT_TRUE(wide.s.defer_polar) << "the default";
+  EXPECT_FALSE(wide.p->polarViewpointsOn());
+  flyLegs(wide, 2);
+  ASSERT_GE(wide.p->counters().legs, 2u);
+  EXPECT_FALSE(wide.p->polarViewpointsOn());
+  EXPECT_EQ(wide.p->counters().polar_joined_iteration, 0u);
+  // 2.1-2.4 m with no margins: only polar samples inspect the front faces. The first iteration has
+  // nothing else; the second offers them, and the vehicle flies to them.
+  RetreatRig narrow([](PlannerSettings& s) {
+    s.candidates.view = inspect::ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
+    s.candidates.margin_distance_m = s.candidates.margin_cone_rad = s.candidates.margin_fov_rad = 0.0;
+    s.candidates.polar_fallback = true;
+    s.leg_work_units = 200'000;
+  });
+  flyLegs(narrow, 1);
+  EXPECT_TRUE(narrow.p->polarViewpointsOn());
+  EXPECT_EQ(narrow.p->counters().polar_joined_iteration, 2u);
+  EXPECT_GE(narrow.p->counters().legs, 1u);
+  EXPECT_EQ(narrow.p->counters().frontier_legs, 0u) << "no exploring before the polar viewpoints are tried";
 }
 
 TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClearance) {
