@@ -84,7 +84,7 @@ CandidateConfig normalizedConfig(const CandidateConfig& config) {
 
 ViewpointGenerator::ViewpointGenerator(const CandidateConfig& config) : config_(normalizedConfig(config)), polar_on_(config_.polar_fallback) {
   res_m_ = config_.resolution_m;
-  plan_view_ = config_.view.shrunk(config_.margin_distance_m, config_.margin_cone_rad, config_.margin_fov_rad);
+  plan_view_ = config_.planView();
 
   // Cells of one face's cone/band box, from the geometry (capped by max_cells_per_face).
   std::size_t cells = 1;
@@ -305,20 +305,7 @@ std::size_t ViewpointGenerator::enumerateCells(const FaceRef& face, bool for_cov
           continue;
         }
         const map::VoxelIndex v{static_cast<std::int32_t>(idx[0]), static_cast<std::int32_t>(idx[1]), static_cast<std::int32_t>(idx[2])};
-        const Eigen::Vector3d q = positionOf(v, half, res_m_);
-        const CameraPose pose = aimCamera(config_.camera, q, centre);
-        const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q, pose.axis_enu);
-        if (!chk.inspected() || !withinPositionMargin(chk)) continue;
-        ++counters_.cells_geometric;
-        const PositionKey key = positionKey(v, half);
-        if (for_coverage) {
-          const std::int32_t p = lookupPosition(key);
-          if (p < 0 || !positions_[static_cast<std::size_t>(p)].kept) continue;
-        } else if (blacklisted(key, v)) {
-          ++counters_.blacklisted;
-          continue;
-        }
-        pushCell(n, v, key, q, pose, chk);
+        offerCell(face, centre, v, positionKey(v, half), positionOf(v, half, res_m_), for_coverage, n);
       }
     }
   }
@@ -331,24 +318,24 @@ std::size_t ViewpointGenerator::enumeratePolarCells(const FaceRef& face) {
   forEachPolarSample(face, plan_view_, config_.margin_position_m, res_m_, [&](std::uint32_t sample, const Eigen::Vector3d& q_m) {
     ++counters_.cells;
     charge(1);
-    const auto idx = map::indexAt(q_m, res_m_);
-    if (!idx) return;
-    const CameraPose pose = aimCamera(config_.camera, q_m, centre);
-    const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q_m, pose.axis_enu);
-    if (!chk.inspected() || !withinPositionMargin(chk)) return;
-    ++counters_.cells_geometric;
-    const PositionKey key = polarKey(face.voxel, static_cast<int>(face.face), sample);
-    if (blacklisted(key, *idx)) {
-      ++counters_.blacklisted;
-      return;
-    }
-    pushCell(n_cells, *idx, key, q_m, pose, chk);
+    if (const auto idx = map::indexAt(q_m, res_m_)) offerCell(face, centre, *idx, polarKey(face.voxel, static_cast<int>(face.face), sample), q_m, false, n_cells);
   });
   return n_cells;
 }
 
-void ViewpointGenerator::pushCell(std::size_t& n, map::VoxelIndex v, PositionKey key, const Eigen::Vector3d& q_m, const CameraPose& pose,
-                                  const ViewCheck& chk) {
+void ViewpointGenerator::offerCell(const FaceRef& face, const Eigen::Vector3d& centre, map::VoxelIndex v, PositionKey key,
+                                   const Eigen::Vector3d& q_m, bool for_coverage, std::size_t& n) {
+  const CameraPose pose = aimCamera(config_.camera, q_m, centre);
+  const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q_m, pose.axis_enu);
+  if (!chk.inspected() || !withinPositionMargin(chk)) return;
+  ++counters_.cells_geometric;
+  if (for_coverage) {
+    const std::int32_t p = lookupPosition(key);
+    if (p < 0 || !positions_[static_cast<std::size_t>(p)].kept) return;
+  } else if (blacklisted(key, v)) {
+    ++counters_.blacklisted;
+    return;
+  }
   if (n >= cells_.size()) {
     ++counters_.cells_overflow;
     return;

@@ -202,6 +202,8 @@ struct CandidateConfig {
   // tolerance): the band shrinks by it and the cone and FOV by asin(margin / distance) more, so a
   // picture from anywhere in that ball still passes the exact rule.
   double margin_position_m = 0.0;
+  // The view candidates are planned with: `view` shrunk by the three margins above.
+  ViewModel planView() const { return view.shrunk(margin_distance_m, margin_cone_rad, margin_fov_rad); }
   UnknownSpace unknown = UnknownSpace::kBlocks;  // line of sight through unknown space
   bool coverage = true;           // run the coverage pass and build shots (the covering variant)
   // Only BN voxels inside the box of this half-size around the vehicle (0: the whole map).
@@ -388,8 +390,11 @@ class ViewpointGenerator {
   std::size_t enumerateCells(const FaceRef& face, bool for_coverage, Lattice lattice);
   // The face's polar samples that pass the geometry with the margins (kPolar).
   std::size_t enumeratePolarCells(const FaceRef& face);
-  // Appends a cell to cells_ at n (counted in cells_overflow when full).
-  void pushCell(std::size_t& n, map::VoxelIndex v, PositionKey key, const Eigen::Vector3d& q_m, const CameraPose& pose, const ViewCheck& chk);
+  // One position for face f (a lattice point or a polar sample, in voxel v): aimed at the face
+  // centre, kept in cells_ at n if it passes the geometry with the margins and is not blacklisted
+  // (for_coverage: is a kept position); cells_overflow counts a full table.
+  void offerCell(const FaceRef& face, const Eigen::Vector3d& centre, map::VoxelIndex v, PositionKey key, const Eigen::Vector3d& q_m,
+                 bool for_coverage, std::size_t& n);
   // Blacklisted: the key, its voxel centre (half-lattice points) or its neighbourhood entry.
   bool blacklisted(PositionKey key, map::VoxelIndex v) const;
   // Kept off-centre positions that inspect face f (the coverage pass's half-lattice part).

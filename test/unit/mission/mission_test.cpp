@@ -298,6 +298,19 @@ TEST(InspectionPlanner, BacksOutNoFurtherThanFourRetreatsAlongATrackThatFoldsBac
   EXPECT_GE(farthest, 2.0);
 }
 
+// Steps the rig's planner, flying every leg it hands out, until done() (or 20 000 frames).
+template <class Done>
+void flyUntil(RetreatRig& r, Done done) {
+  Leg leg;
+  for (int frame = 0; frame < 20'000 && !done(); ++frame) {
+    r.v.t_s += 0.01;
+    exec::Budget b = exec::Budget::work(2'000'000);
+    r.p->step(b);
+    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
+    for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
+  }
+}
+
 TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
   // A band of 2.1-2.4 m with no margins: the wall's front faces are inspectable only from their
   // polar samples (core/inspect's CandidatesSpecial test). Every leg runs out of budget.
@@ -308,31 +321,12 @@ TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
     s.defer_polar = false;  // from the first iteration
   });
   r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
-  Leg leg;
-  for (int frame = 0; frame < 20'000 && r.p->counters().leg_plan_failures < 8 && r.p->counters().retreats == 0; ++frame) {
-    r.v.t_s += 0.01;
-    exec::Budget b = exec::Budget::work(2'000'000);
-    r.p->step(b);
-    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
-    for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
-  }
+  flyUntil(r, [&] { return r.p->counters().leg_plan_failures >= 8 || r.p->counters().retreats > 0; });
   const PlannerCounters& c = r.p->counters();
   ASSERT_GE(c.leg_plan_failures, 8u);
   EXPECT_EQ(c.blacklisted, c.leg_plan_failures) << "each failed polar stop is blacklisted at once";
   EXPECT_EQ(c.budget_strikes, 0u) << "and not merely struck";
   EXPECT_EQ(c.retreats, 0u) << "polar failures do not count towards being stuck";
-}
-
-// Steps the rig's planner, flying its legs, until it has flown `legs` of them (or 20 000 frames).
-void flyLegs(RetreatRig& r, std::uint64_t legs) {
-  Leg leg;
-  for (int frame = 0; frame < 20'000 && r.p->counters().legs < legs; ++frame) {
-    r.v.t_s += 0.01;
-    exec::Budget b = exec::Budget::work(2'000'000);
-    r.p->step(b);
-    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
-    for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
-  }
 }
 
 TEST(InspectionPlanner, DefersPolarViewpointsUntilNothingElseIsLeft) {
@@ -343,7 +337,7 @@ TEST(InspectionPlanner, DefersPolarViewpointsUntilNothingElseIsLeft) {
   });
   EXPECT_TRUE(wide.s.defer_polar) << "the default";
   EXPECT_FALSE(wide.p->polarViewpointsOn());
-  flyLegs(wide, 2);
+  flyUntil(wide, [&] { return wide.p->counters().legs >= 2; });
   ASSERT_GE(wide.p->counters().legs, 2u);
   EXPECT_FALSE(wide.p->polarViewpointsOn());
   EXPECT_EQ(wide.p->counters().polar_joined_iteration, 0u);
@@ -355,7 +349,7 @@ TEST(InspectionPlanner, DefersPolarViewpointsUntilNothingElseIsLeft) {
     s.candidates.polar_fallback = true;
     s.leg_work_units = 200'000;
   });
-  flyLegs(narrow, 1);
+  flyUntil(narrow, [&] { return narrow.p->counters().legs >= 1; });
   EXPECT_TRUE(narrow.p->polarViewpointsOn());
   EXPECT_EQ(narrow.p->counters().polar_joined_iteration, 2u);
   EXPECT_GE(narrow.p->counters().legs, 1u);

@@ -14,6 +14,12 @@ map::VoxelIndex toMap(const VoxelKey& v) { return {v.i, v.j, v.k}; }
 // Stages a face can reach, in order; a voxel keeps the furthest of its faces.
 enum Stage : int { kFaceNotFree = 0, kWitnessOccupied, kWitnessUnknown, kSightBlocked, kGridOnlyOff, kMapOk };
 
+// Position p, camera aimed at the face centre c, inspects face f in the truth with the clearance.
+bool inspectsFrom(const VoxelGrid& truth, const VoxelFace& f, const Vec3& c, const Vec3& p, const ViewParams& view, double clearance_m) {
+  const double d = (p - c).norm();
+  return d > 0 && faceInspectedBy(truth, f, p, (c - p) / d, view) && truth.positionFree(p, clearance_m);
+}
+
 // Some position the viewpoint generator can offer (a voxel centre, or with half_lattice a point of
 // the half-voxel lattice, its fallback) within the band of face f passes the rule in the truth,
 // camera aimed at the face centre, with the clearance.
@@ -29,9 +35,8 @@ bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams
       for (int di = -reach; di <= reach; ++di) {
         const Vec3 p = base + h * Vec3(di, dj, dk);
         const double d = (p - c).norm();
-        if (d < view.min_m || d > view.max_m) continue;
-        if (!faceInspectedBy(truth, f, p, (c - p) / d, view)) continue;
-        if (truth.positionFree(p, clearance_m)) return true;
+        if (d < view.min_m || d > view.max_m) continue;  // cheap first
+        if (inspectsFrom(truth, f, c, p, view, clearance_m)) return true;
       }
   return false;
 }
@@ -43,9 +48,7 @@ bool polarWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& 
   const Vec3 c = truth.faceCentre(f);
   bool found = false;
   inspect::forEachPolarSample(ref, polar.plan_view, polar.margin_position_m, truth.resolution_m(), [&](std::uint32_t, const Eigen::Vector3d& p) {
-    if (found) return;
-    const double d = (p - c).norm();
-    if (d > 0 && faceInspectedBy(truth, f, p, (c - p) / d, view) && truth.positionFree(p, clearance_m)) found = true;
+    found = found || inspectsFrom(truth, f, c, p, view, clearance_m);
   });
   return found;
 }

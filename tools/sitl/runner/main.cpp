@@ -777,9 +777,7 @@ int main(int argc, char** argv) {
       ++left_by_label[static_cast<std::size_t>(l)];
     }
   }
-  const sitl::PolarSampling polar{planner_candidates.view.shrunk(planner_candidates.margin_distance_m, planner_candidates.margin_cone_rad,
-                                                                 planner_candidates.margin_fov_rad),
-                                  planner_candidates.margin_position_m};
+  const sitl::PolarSampling polar{planner_candidates.planView(), planner_candidates.margin_position_m};
   const sitl::LeftoverReasons why_left =
       sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, clearance_m,
                               params.planner.half_voxel_viewpoints, params.planner.polar_viewpoints ? &polar : nullptr);
