@@ -236,6 +236,8 @@ constexpr std::array kSchema{
              "Seed of the simulated world (sensor noise, procedural scenes)."),
     floatParam(GATSBI_PARAM(sitl, lidar_revolutions_per_s), "rev/s", 10.0, 5.0, 20.0,
                "Spin rate of the simulated VLP-16 (5 to 20 rev/s like the real one)."),
+    intParam(GATSBI_PARAM(sitl, lidar_revolution_stride), "", 1, 1, 10,
+             "Cast and send one revolution of the simulated VLP-16 in this many; the others are skipped (the sensor still spins at its rate, so packets keep their real spacing and the scans their real density). 1: every revolution, as on the vehicle; more: a faster SITL with fewer scans."),
 };
 
 #undef GATSBI_PARAM

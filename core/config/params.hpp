@@ -183,6 +183,7 @@ struct Params {
     std::string scene;
     std::uint64_t seed = 0;
     double lidar_revolutions_per_s = 0.0;
+    std::uint32_t lidar_revolution_stride = 0;
     bool operator==(const Sitl&) const = default;
   } sitl;
 

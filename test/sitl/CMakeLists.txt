@@ -1,11 +1,11 @@
 # gatsbi-sitl end to end (tools/sitl/runner): a full waypoint lap of the default scene, an inspection
 # of a small block by the GATSBI loop and by the oracle (checked from the run folder), two runs with
 # the same seed giving the same log_sha256, malformed scene files refused with exit 2, and a block
-# standing below z = 0 inspected there too.
-foreach(case lap inspect oracle determinism refused sunken)
+# standing below z = 0 inspected there too; the LiDAR revolution stride (packets 3:1 at 1 and 3).
+foreach(case lap inspect oracle determinism refused sunken stride)
   add_test(NAME sitl_runner_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sitl_runner_test.sh $<TARGET_FILE:gatsbi-sitl> ${case}
-                   ${CMAKE_CURRENT_BINARY_DIR}/work_${case})
+                   ${CMAKE_CURRENT_BINARY_DIR}/work_${case} ${PROJECT_SOURCE_DIR}/config)
   set_tests_properties(sitl_runner_${case} PROPERTIES PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 120)
 endforeach()
 # The paper's equal-time / equal-distance comparison of two run folders (tools/sitl/compare_runs.py).

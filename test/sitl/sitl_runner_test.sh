@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # gatsbi-sitl end to end: a lap on a scene, an inspection of a small structure by the GATSBI loop and
 # by the oracle (checked from the run folder as an outside checker would), determinism, refused
-# inputs. Usage: sitl_runner_test.sh SITL CASE WORKDIR
+# inputs, the LiDAR revolution stride. Usage: sitl_runner_test.sh SITL CASE WORKDIR [CONFIG_DIR]
 set -u
 sitl=$1; case_=$2; work=$3
 rm -rf "$work"; mkdir -p "$work"
@@ -152,6 +152,30 @@ PY
     cmp -s "$work/a/flight.log" "$work/b/flight.log" || fail "flight.log differs"
     [ "$a" = "$(sha256sum "$work/a/flight.log" | cut -d' ' -f1)" ] || fail "log_sha256 is not sha256(flight.log)"
     echo "PASS determinism $a"
+    ;;
+  stride)
+    # sitl.lidar_revolution_stride: the runner casts one revolution in N and the packets keep the
+    # sensor's spacing (754 a second in strongest-return mode), so N = 1 and N = 3 send 3:1.
+    src_config=${4:?stride needs the source config directory}
+    for n in 1 3; do
+      mkdir -p "$work/c$n"
+      cp "$src_config/schedule.toml" "$work/c$n/"
+      sed "s/^lidar_revolution_stride = .*/lidar_revolution_stride = $n/" "$src_config/sitl.toml" > "$work/c$n/sitl.toml"
+      grep -q "^lidar_revolution_stride = $n$" "$work/c$n/sitl.toml" || fail "no lidar_revolution_stride in sitl.toml"
+      "$sitl" --scene arch_bridge --planner lap --config "$work/c$n/sitl.toml" --no-oracle --images none \
+              --max-sim-s 12 --out "$work/r$n" --json > "$work/r$n.txt" 2> "$work/r$n.err"
+      [ -s "$work/r$n/result.json" ] || fail "stride $n: no result.json: $(tail -3 $work/r$n.err)"
+    done
+    python3 - "$work" <<'PY' || exit 1
+import json, sys
+w = sys.argv[1]
+r1, r3 = (json.load(open(f"{w}/r{n}/result.json")) for n in (1, 3))
+per_s = [r["lidar_packets"] / r["sim_time_s"] for r in (r1, r3)]
+assert abs(per_s[0] - 754) < 15, per_s
+assert abs(per_s[0] / per_s[1] - 3) < 0.35, per_s
+assert r3["map_infrastructure_voxels"] > 0, "nothing mapped at stride 3"
+print(f"PASS stride: {per_s[0]:.0f} and {per_s[1]:.0f} packets a second at strides 1 and 3")
+PY
     ;;
   refused)
     expect2() {  # name, file-or-args...

@@ -485,6 +485,7 @@ int main(int argc, char** argv) {
   sitl::Vlp16Config lidar_config;
   lidar_config.rpm = params.sitl.lidar_revolutions_per_s * 60.0;
   lidar_config.max_range_m = params.lidar.max_range_m;
+  lidar_config.revolution_stride = params.sitl.lidar_revolution_stride;
   sitl::Vlp16Emulator lidar(scene->world, lidar_config);
   sitl::LabelSideChannel labels(lidar_config.hour_offset_us);
   sitl::CameraIntrinsics intrinsics;
