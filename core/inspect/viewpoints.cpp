@@ -254,7 +254,7 @@ GeneratorPhase ViewpointGenerator::step(exec::Budget& budget) {
 bool ViewpointGenerator::blacklisted(PositionKey key, map::VoxelIndex v) const {
   if (blacklist_ == nullptr) return false;
   if (blacklist_->contains(key)) return true;
-  if (isPolarKey(key) && blacklist_->contains(polarRegionKey(v))) return true;
+  if (isPolarKey(key) ? blacklist_->contains(polarRegionKey(v)) : blacklist_->contains(latticeRegionKey(v))) return true;
   const PositionKey block = neighbourhoodBlockKey(key);
   if (block == 0) return false;
   return blacklist_->contains(block) || (halfStepsOfKey(key) != 0 && blacklist_->contains(positionKey(v)));

@@ -81,10 +81,20 @@ inline PositionKey neighbourhoodBlockKey(PositionKey key) {
 // have no path either; the face's own block entry alone lets the next face's be tried, and each
 // try costs a leg plan that fails.
 inline constexpr std::int32_t kPolarRegionVoxels = 4;
-inline PositionKey polarRegionKey(map::VoxelIndex containing) {
+// The block of kPolarRegionVoxels^3 voxels a voxel lies in (rounded down, negative indices too).
+inline map::VoxelIndex regionOf(map::VoxelIndex v) {
   auto down = [](std::int32_t i) { return i >= 0 ? i / kPolarRegionVoxels : -((-i + kPolarRegionVoxels - 1) / kPolarRegionVoxels); };
-  return positionKey({down(containing.i), down(containing.j), down(containing.k)}) | (PositionKey{1} << 51) | kPolarBit;
+  return {down(v.i), down(v.j), down(v.k)};
 }
+inline PositionKey polarRegionKey(map::VoxelIndex containing) {
+  return positionKey(regionOf(containing)) | (PositionKey{1} << 51) | kPolarBit;
+}
+// The same block's entry for every lattice position (voxel centres and half-lattice points) in it
+// (bit 53 without bit 52: no polar or half-lattice key has that). The mission blacklists it when
+// two of the block's lattice stops have been proven to have no path (a pocket the LiDAR saw into
+// through gaps the vehicle does not fit: the space under an arch bridge's deck), so that the
+// block's other lattice points are not tried one failing leg at a time.
+inline PositionKey latticeRegionKey(map::VoxelIndex containing) { return positionKey(regionOf(containing)) | (PositionKey{1} << 53); }
 // The position: the voxel's centre moved half a voxel along each axis whose bit is set.
 inline Eigen::Vector3d positionOf(map::VoxelIndex v, std::uint8_t half_steps, double resolution_m) {
   Eigen::Vector3d q = map::centerOf(v, resolution_m);

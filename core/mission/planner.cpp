@@ -51,6 +51,9 @@ constexpr std::int32_t kFrontierPlansPerStep = 4;
 constexpr std::int32_t kLookTurns = 4;
 
 // Leg plan failures that say nothing against the goal: the start is blocked or boxed in.
+// The planner searched and found nothing (as opposed to a goal or start it refused outright).
+bool noPath(motion::PlanStatus s) { return s == motion::PlanStatus::kNoPathWithinBudget || s == motion::PlanStatus::kPoolExhausted; }
+
 bool startSideFailure(motion::PlanStatus s) {
   return s == motion::PlanStatus::kNoPathWithinBudget || s == motion::PlanStatus::kPoolExhausted ||
          s == motion::PlanStatus::kStartInCollision || s == motion::PlanStatus::kStartOutsideBounds || s == motion::PlanStatus::kNotPrepared;
@@ -193,6 +196,7 @@ InspectionPlanner::InspectionPlanner(const PlannerSettings& settings, map::Seman
       blacklist_(1 << 14),
       frontier_tried_(1 << 15),
       struck_(1 << 14),
+      pocket_marked_(1 << 12),
       observed_(1 << 14),
       given_up_(1 << 14) {
   if (settings_.defer_polar) generator_.setPolarEnabled(false);
@@ -622,7 +626,7 @@ void InspectionPlanner::stepLazy(exec::Budget& budget) {
     const auto vp = builder_.viewpoint(r.blacklisted);
     const inspect::PositionKey key = vp ? vp->position_key : 0;
     if (blameGoal(key)) {
-      blacklistPosition(key, vp ? vp->position_enu_m : vehicle_.position_enu_m);
+      blacklistPosition(key, vp ? vp->position_enu_m : vehicle_.position_enu_m, noPath(counters_.last_leg_failure));
       ++counters_.blacklisted;
     } else if (stuck_count_ >= settings_.stuck_failures && !leg_ready_) {
       planRetreat();
@@ -768,7 +772,7 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
     return;
   }
   if (blameGoal(s.key)) {
-    blacklistPosition(s.key, s.position_enu_m);
+    blacklistPosition(s.key, s.position_enu_m, noPath(counters_.last_leg_failure));
     ++counters_.blacklisted;
   }
   if (stuck_count_ >= settings_.stuck_failures && planRetreat()) {
@@ -803,7 +807,7 @@ void InspectionPlanner::noteMissedVoxel(map::VoxelIndex v) {
   }
 }
 
-void InspectionPlanner::blacklistPosition(inspect::PositionKey key, const Eigen::Vector3d& position_enu_m) {
+void InspectionPlanner::blacklistPosition(inspect::PositionKey key, const Eigen::Vector3d& position_enu_m, bool no_path) {
   if (key == 0) return;
   blacklist_.add(key);
   // An off-centre point sits in a tight spot: its voxel's other half-lattice points, or its face's
@@ -812,7 +816,21 @@ void InspectionPlanner::blacklistPosition(inspect::PositionKey key, const Eigen:
   // A polar sample's pocket: every face's samples around it.
   if (inspect::isPolarKey(key)) {
     if (const auto v = map::indexAt(position_enu_m, map_.resolutionM())) blacklist_.add(inspect::polarRegionKey(*v));
+    return;
   }
+  // A lattice stop no path reached: the second in its block takes the block's lattice with it (on
+  // arch_bridge, scene seed 2, the space under the deck, seen through gaps too narrow to fly,
+  // cost 44 failed legs one viewpoint at a time, most of them in two blocks). A goal blocked,
+  // unknown or outside says nothing about its neighbours and marks nothing.
+  if (!no_path || !settings_.pocket_blocks) return;
+  const inspect::PositionKey region = inspect::latticeRegionKey(inspect::voxelOfKey(key));
+  if (!pocket_marked_.contains(region)) {
+    pocket_marked_.insert(region);  // the first in its block (a full set marks no more)
+    return;
+  }
+  if (blacklist_.contains(region)) return;
+  blacklist_.add(region);
+  ++counters_.pockets_blacklisted;
 }
 
 bool InspectionPlanner::blameGoal(inspect::PositionKey key) {

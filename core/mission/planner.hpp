@@ -111,6 +111,9 @@ struct PlannerSettings {
   // a pocket; offered from the start they pull the tour into pockets while easy voxels wait
   // (inspection_world, an hour: 2795 voxels against 3896 without them).
   bool defer_polar = true;
+  // The second lattice stop in a 4 x 4 x 4-voxel block blacklisted for want of a path takes the
+  // block's lattice positions with it (inspect::latticeRegionKey; counted in pockets_blacklisted).
+  bool pocket_blocks = true;
   // A BN voxel whose planned pictures missed it this many times is given up (0: never).
   std::int32_t max_voxel_misses = 3;
   double retreat_m = 10.0;
@@ -186,6 +189,7 @@ struct PlannerCounters {
   std::uint64_t retreats = 0;             // legs back along the track out of a pocket (stuck_failures)
   std::uint64_t voxels_given_up = 0;      // BN voxels left out after max_voxel_misses missed pictures
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
+  std::uint64_t pockets_blacklisted = 0;  // 4x4x4-voxel blocks whose lattice points all went (two stops there with no path)
   motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed
   std::uint64_t leg_failures_by_status[kPlanStatusCount] = {};  // leg_plan_failures by why (index: PlanStatus)
   motion::LazyOutcome last_lazy = motion::LazyOutcome::kAccepted;
@@ -296,8 +300,10 @@ class InspectionPlanner final : public LegSource {
   bool stopStillUseful(const TourStop& s) const;
   // A leg plan failed: counts towards being stuck; true when the goal is to blame (blacklist it).
   bool blameGoal(inspect::PositionKey key);
-  // Blacklists a blamed stop's position, with its neighbourhood and (polar) its pocket's block.
-  void blacklistPosition(inspect::PositionKey key, const Eigen::Vector3d& position_enu_m);
+  // Blacklists a blamed stop's position, with its neighbourhood and (polar) its pocket's block; a
+  // lattice stop with no path (`no_path`: the planner ran out of budget or nodes) marks its block,
+  // and the second such stop in a block blacklists the block's lattice points.
+  void blacklistPosition(inspect::PositionKey key, const Eigen::Vector3d& position_enu_m, bool no_path);
   void noteMissedVoxel(map::VoxelIndex v);
   // Back along the breadcrumbs (see PlannerSettings::stuck_failures) into pending_leg_.
   bool planRetreat();
@@ -369,6 +375,7 @@ class InspectionPlanner final : public LegSource {
   // Each queued capture's planned faces (served_faces_ when it was taken), in queue order.
   std::vector<inspect::FaceRef> capture_planned_;
   inspect::KeySet struck_;
+  inspect::KeySet pocket_marked_;                // blocks with one lattice stop blacklisted for want of a path
   inspect::KeySet observed_;                     // observation stops already flown to
   inspect::KeySet given_up_;                     // BN voxels given up (noteMissedVoxel)
   std::vector<inspect::PositionKey> miss_key_list_ = std::vector<inspect::PositionKey>(4096);  // voxels missed, with counts

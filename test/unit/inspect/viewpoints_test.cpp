@@ -117,6 +117,42 @@ TEST_P(Candidates, BlacklistedPositionsAreNeverOffered) {
   EXPECT_GT(h.keptPairCount(), 0u);
 }
 
+TEST_P(Candidates, ABlocksLatticeEntryTakesEveryLatticePositionInItsBlockOut) {
+  // latticeRegionKey: all voxel centres (and half-lattice points) in one 4 x 4 x 4-voxel block go;
+  // positions in other blocks stay.
+  const double r = GetParam();
+  const map::SemanticMap& m = sharedWallMap(r);
+  ViewpointGenerator g(wallConfig(r, 6));
+  runToDone(g, m);
+  ASSERT_GT(g.keptPairCount(), 0u);
+  const PositionKey first = g.positions()[static_cast<std::size_t>(g.pairs()[0].position)].key;
+  const map::VoxelIndex block = regionOf(voxelOfKey(first));
+  std::size_t inside = 0, outside = 0;
+  for (const CandidatePosition& pos : g.positions()) {
+    if (!pos.kept) continue;
+    (regionOf(voxelOfKey(pos.key)) == block ? inside : outside) += 1;
+  }
+  ASSERT_GT(inside, 0u);
+  ASSERT_GT(outside, 0u) << "the wall's candidates span more than one block";
+  ViewpointBlacklist bl(16);
+  ASSERT_TRUE(bl.add(latticeRegionKey(voxelOfKey(first))));
+  ViewpointGenerator h(wallConfig(r, 6));
+  runToDone(h, m, &bl);
+  EXPECT_GE(h.counters().blacklisted, inside);
+  std::size_t kept = 0;
+  for (const CandidatePosition& pos : h.positions()) {
+    if (!pos.kept) continue;
+    ++kept;
+    EXPECT_NE(regionOf(voxelOfKey(pos.key)), block) << "a position in the blacklisted block was offered";
+  }
+  EXPECT_GT(kept, 0u);
+  // The entry is no position's own key, nor a half-lattice block's or a polar region's.
+  EXPECT_NE(latticeRegionKey(voxelOfKey(first)), first);
+  EXPECT_NE(latticeRegionKey(voxelOfKey(first)), halfLatticeBlockKey(first));
+  EXPECT_NE(latticeRegionKey(voxelOfKey(first)), polarRegionKey(voxelOfKey(first)));
+  EXPECT_FALSE(isPolarKey(latticeRegionKey(voxelOfKey(first))));
+}
+
 TEST_P(Candidates, DeterministicAndResumableUnderAnyBudget) {
   const double r = GetParam();
   const map::SemanticMap& m = sharedWallMap(r);

@@ -329,6 +329,29 @@ TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
   EXPECT_EQ(c.retreats, 0u) << "polar failures do not count towards being stuck";
 }
 
+TEST(InspectionPlanner, BlacklistsABlocksLatticeWhenTwoOfItsStopsFindNoPath) {
+  // Every leg runs out of budget: a lattice stop is struck the first time and blacklisted when it
+  // fails again from elsewhere (after a retreat); the second such stop in a 4 x 4 x 4-voxel block
+  // takes the block's lattice with it, and no stop in that block is tried afterwards.
+  RetreatRig r;
+  r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
+  flyUntil(r, [&] { return r.p->counters().pockets_blacklisted >= 1; });
+  const PlannerCounters& c = r.p->counters();
+  ASSERT_GE(c.pockets_blacklisted, 1u);
+  EXPECT_GE(c.blacklisted, 2 * c.pockets_blacklisted) << "a block goes on its second blacklisted stop";
+  EXPECT_GT(c.budget_strikes, 0u) << "each stop is struck before it is blacklisted";
+  // Without the block rule, as many failures blacklist stops one at a time only. (Flown to the end,
+  // the wall's stops, which lie in few blocks, were all out after 9 failures with the rule and 86
+  // without.)
+  const std::uint64_t failures_with = c.leg_plan_failures;
+  RetreatRig plain([](PlannerSettings& s) { s.pocket_blocks = false; });
+  plain.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
+  flyUntil(plain, [&] { return plain.p->counters().leg_plan_failures >= failures_with; });
+  EXPECT_EQ(plain.p->counters().leg_plan_failures, failures_with);
+  EXPECT_EQ(plain.p->counters().blacklisted, c.blacklisted) << "the same stops fail in the same order";
+  EXPECT_EQ(plain.p->counters().pockets_blacklisted, 0u);
+}
+
 TEST(InspectionPlanner, DefersPolarViewpointsUntilNothingElseIsLeft) {
   // The wall's usual band (2-5 m): voxel centres inspect it, and polar viewpoints stay off.
   RetreatRig wide([](PlannerSettings& s) {
