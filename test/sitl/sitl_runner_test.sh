@@ -173,6 +173,7 @@ r1, r3 = (json.load(open(f"{w}/r{n}/result.json")) for n in (1, 3))
 per_s = [r["lidar_packets"] / r["sim_time_s"] for r in (r1, r3)]
 assert abs(per_s[0] - 754) < 15, per_s
 assert abs(per_s[0] / per_s[1] - 3) < 0.35, per_s
+assert (r1["lidar_revolution_stride"], r3["lidar_revolution_stride"]) == (1, 3), "result.json does not say the stride"
 assert r3["map_infrastructure_voxels"] > 0, "nothing mapped at stride 3"
 print(f"PASS stride: {per_s[0]:.0f} and {per_s[1]:.0f} packets a second at strides 1 and 3")
 PY

@@ -875,7 +875,7 @@ int main(int argc, char** argv) {
     << ", \"map_bn_voxels\": " << mc.infra_uninspected << ", \"map_bi_voxels\": " << mc.infra_inspected
     << ", \"map_obstacle_voxels\": " << mc.obstacle << ", \"map_free_voxels\": " << mc.free
     << ", \"label_lookups\": " << labels.lookedUp() << ", \"label_misses\": " << labels.misses()
-    << ", \"lidar_packets\": " << lidar.stats().packets << ", \"frames_compute_s\": " << num(frames_compute_s, 3)
+    << ", \"lidar_packets\": " << lidar.stats().packets << ", \"lidar_revolution_stride\": " << lidar_config.revolution_stride << ", \"frames_compute_s\": " << num(frames_compute_s, 3)
     << ", \"ground_z_m\": " << num(scene->ground_z_m, 3) << ", \"sim_time_s\": " << num(t * 1e-6, 2)
     << ", \"wall_time_s\": " << num(wall_s, 2) << ", \"realtime_factor\": " << num(t * 1e-6 / std::max(wall_s, 1e-9), 1)
     << "}";
