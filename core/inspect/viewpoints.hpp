@@ -75,17 +75,18 @@ inline PositionKey neighbourhoodBlockKey(PositionKey key) {
   if (halfStepsOfKey(key) != 0) return halfLatticeBlockKey(key);
   return 0;
 }
-// The blacklist entry for every face's polar samples inside one block of kPolarRegionVoxels^3
-// voxels (bits 51 and 52), from the voxel a sample lies in. A polar sample no path reaches sits
-// in a pocket (inside a covered bridge, behind a truss) where the samples of the faces around it
-// have no path either; the face's own block entry alone lets the next face's be tried, and each
-// try costs a leg plan that fails.
-inline constexpr std::int32_t kPolarRegionVoxels = 4;
-// The block of kPolarRegionVoxels^3 voxels a voxel lies in (rounded down, negative indices too).
+// The block of kRegionVoxels^3 voxels a voxel lies in (rounded down, negative indices too): the
+// unit the blacklist gives up pockets in.
+inline constexpr std::int32_t kRegionVoxels = 4;
 inline map::VoxelIndex regionOf(map::VoxelIndex v) {
-  auto down = [](std::int32_t i) { return i >= 0 ? i / kPolarRegionVoxels : -((-i + kPolarRegionVoxels - 1) / kPolarRegionVoxels); };
+  auto down = [](std::int32_t i) { return i >= 0 ? i / kRegionVoxels : -((-i + kRegionVoxels - 1) / kRegionVoxels); };
   return {down(v.i), down(v.j), down(v.k)};
 }
+// The blacklist entry for every face's polar samples inside one block (bits 51 and 52), from the
+// voxel a sample lies in. A polar sample no path reaches sits in a pocket (inside a covered
+// bridge, behind a truss) where the samples of the faces around it have no path either; the
+// face's own block entry alone lets the next face's be tried, and each try costs a leg plan that
+// fails.
 inline PositionKey polarRegionKey(map::VoxelIndex containing) {
   return positionKey(regionOf(containing)) | (PositionKey{1} << 51) | kPolarBit;
 }

@@ -50,13 +50,13 @@ constexpr std::int32_t kFrontierPlansPerStep = 4;
 // Quarter turns in place before a frontier search counts as having found nothing.
 constexpr std::int32_t kLookTurns = 4;
 
-// Leg plan failures that say nothing against the goal: the start is blocked or boxed in.
 // The planner searched and found nothing (as opposed to a goal or start it refused outright).
 bool noPath(motion::PlanStatus s) { return s == motion::PlanStatus::kNoPathWithinBudget || s == motion::PlanStatus::kPoolExhausted; }
 
+// Leg plan failures that say nothing against the goal: the start is blocked or boxed in.
 bool startSideFailure(motion::PlanStatus s) {
-  return s == motion::PlanStatus::kNoPathWithinBudget || s == motion::PlanStatus::kPoolExhausted ||
-         s == motion::PlanStatus::kStartInCollision || s == motion::PlanStatus::kStartOutsideBounds || s == motion::PlanStatus::kNotPrepared;
+  return noPath(s) || s == motion::PlanStatus::kStartInCollision || s == motion::PlanStatus::kStartOutsideBounds ||
+         s == motion::PlanStatus::kNotPrepared;
 }
 
 }  // namespace
@@ -705,7 +705,7 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
     const motion::PlannerResult r = leg_planner_.plan(*from, toMotion(goal), b);
     budget.charge(b.workUsed());
     failure = r.status;
-    if (!motion::hasPath(r.status) && (r.status == motion::PlanStatus::kNoPathWithinBudget || r.status == motion::PlanStatus::kPoolExhausted)) {
+    if (noPath(r.status)) {
       break;  // a fresh snapshot would not change that
     }
     if (motion::hasPath(r.status)) {
