@@ -7,7 +7,17 @@
 // reserve is min(shortcut.max_work, work left / 4). Shortening then gets what is left. With a
 // clock, a search that ran out of its share without finding a path keeps going (same tree, same
 // sample sequence) for late_search_fraction of the time the shortening would have had: there is
-// nothing to shorten yet. Nothing here reads a clock: the clock (optional) is the one the Budget
+// nothing to shorten yet.
+//
+// Two trees, one after the other (reverse_search_fraction > 0): that fraction of the query's
+// budget is kept for a search from the goal back to the start, and the rest is split as above.
+// When the search from the start finds no path, the one from the goal gets its share and what the
+// first left (with a clock: up to where the shortening's share begins, then the late search), and
+// its path is flown reversed; when it does find one, the kept share is not spent, so the path is
+// the one the query would have given without it. A goal deep inside a structure open only at its
+// ends (a roofed deck, a tunnel) is hard to enter from outside: a tree grown outside must sample
+// inside the opening, while a tree grown inside leaves through it for most samples beyond it.
+// Nothing here reads a clock: the clock (optional) is the one the Budget
 // was made with.
 #include <cstdint>
 #include <span>
@@ -47,6 +57,7 @@ struct PlannerConfig {
   double shortcut_time_fraction = 0.15;
   double late_search_fraction = 0.8;  // of the shortening's time, for a search without a path (0 = off)
   std::uint64_t leg_work_cap = 0;  // planLeg(): at most this many work units per leg (0 = none)
+  double reverse_search_fraction = 0.0;  // of the query's budget, kept for the search from the goal (0 = one tree)
 };
 
 struct PlannerResult {
@@ -55,6 +66,9 @@ struct PlannerResult {
   PlanStatus status = PlanStatus::kNotPrepared;
   double length_m = 0.0;  // after shortening
   bool caller_limited = false;  // see LegPlan
+  // The path came from the search from the goal (rrt's iterations, checks and work count both
+  // searches; its other figures are the second search's).
+  bool reversed = false;
 };
 
 class PointToPointPlanner final : public LegPlanner {

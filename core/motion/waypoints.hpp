@@ -2,6 +2,7 @@
 // A polyline of fixed capacity (ENU metres): allocated once, never grows.
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "core/motion/geometry.hpp"
@@ -26,6 +27,10 @@ class Waypoints {
     return true;
   }
   void resize(std::int32_t n) { size_ = n < 0 ? 0 : (n > capacity() ? capacity() : n); }
+  // Last point first.
+  void reverse() {
+    for (std::int32_t i = 0, j = size_ - 1; i < j; ++i, --j) std::swap(points_[static_cast<std::size_t>(i)], points_[static_cast<std::size_t>(j)]);
+  }
 
   std::int32_t size() const { return size_; }
   bool empty() const { return size_ == 0; }

@@ -262,6 +262,104 @@ TEST(RrtEnclosed, UnreachableGoalEndsWithoutHanging) {
   EXPECT_EQ(r.nodes, 3000);
 }
 
+// A long box tube along x, open only at x = -2, the goal deep inside it (a roofed deck reached
+// through its portal): a tree grown from outside must sample inside the tube to enter it, one
+// grown from the goal leaves through the opening for any sample beyond it.
+struct TubeScene {
+  VoxelGrid grid = VoxelGrid::covering(0.5, {{-16, -16, -2}, {16, 16, 12}}, Occupancy::kFree);
+  CollisionChecker checker{[] {
+    CheckerConfig c;
+    c.vehicle = {0.2, 0.1};
+    return c;
+  }()};
+  TubeScene() {
+    grid.fillBox({{-16, -16, -2}, {16, 16, -0.01}}, Occupancy::kOccupied);  // ground
+    grid.fillBox({{-2, -2, 0}, {13, 2, 4}}, Occupancy::kOccupied);
+    grid.fillBox({{-2.5, -1.5, 0.5}, {12.5, 1.5, 3.5}}, Occupancy::kFree);  // the bore, open at x = -2
+  }
+};
+
+TEST(RrtTube, TheTreeFromTheGoalFindsTheWayOutOfADeepTube) {
+  TubeScene scene;
+  ASSERT_EQ(scene.checker.prepare(scene.grid, {{-14, -14, 0.5}, {14, 14, 10}}), CheckerStatus::kOk);
+  const Vec3 start{-10, -9, 3}, goal{11, 0, 2};
+  ASSERT_TRUE(scene.checker.pointFree(start));
+  ASSERT_TRUE(scene.checker.pointFree(goal));
+  int one_tree = 0, two_trees = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    PlannerConfig on = plannerConfig(seed);
+    on.rrt.max_nodes = 4000;
+    on.reverse_search_fraction = 1.0 / 3.0;  // the mission's, for rrt_reverse_ratio 0.5
+    PlannerConfig off = on;
+    off.reverse_search_fraction = 0.0;
+    PointToPointPlanner without(off, scene.checker);
+    exec::Budget b1 = exec::Budget::work(6000);
+    const PlannerResult r1 = without.plan(start, goal, b1);
+    EXPECT_FALSE(r1.reversed);
+    if (hasPath(r1.status)) ++one_tree;
+
+    PointToPointPlanner with(on, scene.checker);
+    exec::Budget b2 = exec::Budget::work(6000);
+    const PlannerResult r2 = with.plan(start, goal, b2);
+    if (!hasPath(r2.status)) continue;
+    ++two_trees;
+    EXPECT_TRUE(r2.reversed);
+    const auto path = with.path();
+    ASSERT_GE(path.size(), 2u);
+    EXPECT_EQ(path.front(), start);  // flown from the start, though searched from the goal
+    EXPECT_EQ(path.back(), goal);
+    for (std::size_t i = 1; i < path.size(); ++i) EXPECT_TRUE(scene.checker.segmentFree(path[i - 1], path[i]));
+    EXPECT_NEAR(r2.length_m, polylineLengthM(path), 1e-9);
+  }
+  EXPECT_LE(one_tree, 1);
+  EXPECT_GE(two_trees, 5);
+  // With a clock: the second tree runs in the second part of the search's time, and the whole
+  // query still ends by the deadline.
+  PlannerConfig on = plannerConfig(1);
+  on.rrt.max_nodes = 4000;
+  on.reverse_search_fraction = 1.0 / 3.0;
+  TickingClock clock;
+  PointToPointPlanner timed(on, scene.checker, &clock);
+  exec::Budget budget = exec::Budget::time(clock, 8000);
+  const exec::TimeUs deadline = budget.deadlineUs();
+  const PlannerResult r = timed.plan(start, goal, budget);
+  ASSERT_TRUE(hasPath(r.status));
+  EXPECT_TRUE(r.reversed);
+  EXPECT_EQ(timed.path().front(), start);
+  EXPECT_EQ(timed.path().back(), goal);
+  EXPECT_LE(clock.now_, deadline + 2);
+}
+
+TEST_F(RrtScene, AnOrdinaryLegIsSearchedFromTheStartOnly) {
+  // The search from the goal's share is on top: a leg the start's tree solves comes out exactly as
+  // it would from one tree on the rest of the budget, and the share is not spent.
+  gtsp::Rng rng(21);
+  PlannerConfig c = plannerConfig();
+  c.rrt.try_direct = false;
+  PlannerConfig one = c;
+  c.reverse_search_fraction = 1.0 / 3.0;
+  PointToPointPlanner planner(c, checker_);
+  PointToPointPlanner single(one, checker_);
+  int solved = 0;
+  for (int i = 0; i < 10; ++i) {
+    const Vec3 s = freePoint(rng), g = freePoint(rng);
+    exec::Budget budget = exec::Budget::work(30000);
+    const PlannerResult r = planner.plan(s, g, budget);
+    exec::Budget budget_one = exec::Budget::work(20000);
+    const PlannerResult r1 = single.plan(s, g, budget_one);
+    ASSERT_EQ(r.status, r1.status);
+    if (!hasPath(r.status)) continue;
+    ++solved;
+    EXPECT_FALSE(r.reversed);
+    EXPECT_EQ(budget.workUsed(), budget_one.workUsed());
+    ASSERT_EQ(planner.path().size(), single.path().size());
+    for (std::size_t k = 0; k < planner.path().size(); ++k) EXPECT_EQ(planner.path()[k], single.path()[k]);
+    EXPECT_EQ(planner.path().front(), s);
+    EXPECT_EQ(planner.path().back(), g);
+  }
+  EXPECT_GE(solved, 8);
+}
+
 TEST_F(RrtScene, PlanningDoesNotAllocate) {
   gtsp::Rng rng(13);
   PointToPointPlanner planner(plannerConfig(), checker_);
