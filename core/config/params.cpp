@@ -157,6 +157,8 @@ constexpr std::array kSchema{
              "Work budget of one GTSP solve, in ms of the reference x86-64 core (320 000 edge evaluations a ms); the best tour so far is used when it runs out, and each frame's slice still bounds it."),
     intParam(GATSBI_PARAM(planner, rrt_budget_ms), "ms", 200, 1, 60000,
              "Time budget of one RRT* query; the best path so far is used when it runs out."),
+    floatParam(GATSBI_PARAM(planner, rrt_reverse_ratio), "ratio", 0.5, 0.0, 2.0,
+               "When an RRT* query's search from the start finds no path, a search from the goal back to it gets this many times the first search's budget on top (a goal inside a roofed deck or a tunnel is found from inside). 0: one search."),
     intParam(GATSBI_PARAM(planner, max_viewpoints_per_face), "", 32, 1, 1024,
              "Candidate viewpoints kept per exposed face (the GTSP cluster size cap)."),
     flagParam(GATSBI_PARAM(planner, half_voxel_viewpoints), false,

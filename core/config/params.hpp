@@ -130,6 +130,7 @@ struct Params {
     double replan_period_s = 0.0;
     std::uint32_t gtsp_budget_ms = 0;
     std::uint32_t rrt_budget_ms = 0;
+    double rrt_reverse_ratio = 0.0;
     std::uint32_t max_viewpoints_per_face = 0;
     bool half_voxel_viewpoints = false;
     bool polar_viewpoints = true;

@@ -709,6 +709,7 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
       break;  // a fresh snapshot would not change that
     }
     if (motion::hasPath(r.status)) {
+      if (r.reversed) ++counters_.reversed_legs;
       pending_leg_.point_count = 0;
       pending_leg_.push(start);
       pending_near_segments_ = 0;

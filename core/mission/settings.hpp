@@ -3,6 +3,7 @@
 // work_units_per_ms converts the configuration's millisecond budgets into the work units the
 // planner counts (the same figure the scheduler uses for anytime tasks in lockstep);
 // gtsp_units_per_work_unit is how many of the GTSP solvers' finer units make one of those.
+#include <algorithm>
 #include <cstdint>
 
 #include "core/config/params.hpp"
@@ -48,8 +49,13 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.gtsp_work_units = static_cast<std::uint64_t>(p.planner.gtsp_budget_ms) * work_units_per_ms * gtsp_units_per_work_unit;
   // RRT* counts an iteration (a nearest-neighbour query, a steer, collision checks: ~10 us) as
   // one unit, so its millisecond budget converts at 1/100 of the solvers' rate.
-  s.leg_work_units = static_cast<std::uint64_t>(p.planner.rrt_budget_ms) * (work_units_per_ms / 100);
+  // A search from the goal, when the one from the start finds nothing, comes on top of the
+  // query's budget: the search from the start keeps all of rrt_budget_ms.
+  const double reverse = std::max(p.planner.rrt_reverse_ratio, 0.0);
+  const auto forward_units = static_cast<std::uint64_t>(p.planner.rrt_budget_ms) * (work_units_per_ms / 100);
+  s.leg_work_units = static_cast<std::uint64_t>(static_cast<double>(forward_units) * (1.0 + reverse));
   s.legs.leg_work_cap = s.leg_work_units;
+  s.legs.reverse_search_fraction = reverse / (1.0 + reverse);
   s.lazy_work_units = 4 * s.leg_work_units;
   s.lazy.resolve_work_units = s.gtsp_work_units / 10;
   s.geofence_radius_m = p.mission.geofence_radius_m;

@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include "core/config/config.hpp"
 #include "core/map/semantic_map.hpp"
 #include "core/mission/leg_source.hpp"
 #include "core/mission/map_occupancy.hpp"
 #include "core/mission/planner.hpp"
+#include "core/mission/settings.hpp"
 #include "core/motion/collision_checker.hpp"
 #include "test/unit/inspect/scene.hpp"
 
@@ -22,6 +24,22 @@ RouteLeg leg(std::initializer_list<Eigen::Vector3d> pts, const Eigen::Vector3d& 
   l.stop.capture = capture;
   l.stop.yaw_enu_rad = 0.5;
   return l;
+}
+
+TEST(Settings, TheSearchFromTheGoalComesOnTopOfTheLegBudget) {
+  const config::LoadResult defaults = config::loadConfig("", "defaults");
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_DOUBLE_EQ(defaults.params.planner.rrt_reverse_ratio, 0.5);
+  config::Params one = defaults.params;
+  one.planner.rrt_reverse_ratio = 0.0;
+  const PlannerSettings two_trees = plannerSettingsFromParams(defaults.params, 32'000);
+  const PlannerSettings one_tree = plannerSettingsFromParams(one, 32'000);
+  EXPECT_EQ(one_tree.leg_work_units, 200u * 320u);  // rrt_budget_ms at 1/100 of the solvers' rate
+  EXPECT_DOUBLE_EQ(one_tree.legs.reverse_search_fraction, 0.0);
+  // Half as much again for the second search, so the first keeps all of rrt_budget_ms.
+  EXPECT_EQ(two_trees.leg_work_units, 3 * one_tree.leg_work_units / 2);
+  EXPECT_EQ(two_trees.legs.leg_work_cap, two_trees.leg_work_units);
+  EXPECT_DOUBLE_EQ(two_trees.legs.reverse_search_fraction, 0.5 / 1.5);
 }
 
 TEST(RouteSource, ServesLegsInOrderFromWhereTheVehicleIsThenFinishes) {
