@@ -93,7 +93,10 @@ PlannerResult PointToPointPlanner::planCapped(const Vec3& start_m, const Vec3& g
   const std::uint64_t second_cap = std::min(all - std::min(all, reserve), configured);
   if (reverse_fraction > 0.0 && searchFailed(r.rrt.status) && !budget.exhausted() && search_used < second_cap) {
     const PlanResult forward = r.rrt;
+    // It starts where a path could not be found to, often a pocket narrower than the range.
+    rrt_.setShortStep(config_.reverse_short_step_fraction);
     r.rrt = search(goal_m, start_m, second_end_us, second_cap - search_used);
+    rrt_.setShortStep(config_.rrt.short_step_fraction);
     addEffort(r.rrt, forward);
     r.reversed = true;
     search_used = budget.workUsed() - used_before;
@@ -105,7 +108,9 @@ PlannerResult PointToPointPlanner::planCapped(const Vec3& start_m, const Vec3& g
       !r.rrt.pool_full && !budget.exhausted() && search_used < search_cap) {
     const PlanResult before = r.rrt;
     exec::Budget late = childBudget(budget, clock_, config_.late_search_fraction, search_cap - search_used);
+    if (r.reversed) rrt_.setShortStep(config_.reverse_short_step_fraction);
     r.rrt = rrt_.resume(late);
+    rrt_.setShortStep(config_.rrt.short_step_fraction);
     addEffort(r.rrt, before);
     budget.charge(late.workUsed());
     time_stop = late.timeLeftUs() == 0;

@@ -58,6 +58,7 @@ struct PlannerConfig {
   double late_search_fraction = 0.8;  // of the shortening's time, for a search without a path (0 = off)
   std::uint64_t leg_work_cap = 0;  // planLeg(): at most this many work units per leg (0 = none)
   double reverse_search_fraction = 0.0;  // of the query's budget, kept for the search from the goal (0 = one tree)
+  double reverse_short_step_fraction = 0.25;  // RrtConfig::short_step_fraction of the search from the goal
 };
 
 struct PlannerResult {

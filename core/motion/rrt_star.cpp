@@ -154,12 +154,19 @@ void RrtStar::iterate() {
   const Vec3 p_near = grid_.position(near);
   const double d = distance(p_near, x_rand);
   if (d < kSamePointM) return;
-  const Vec3 x_new = d > config_.range_m ? p_near + (x_rand - p_near) * (config_.range_m / d) : x_rand;
+  const double step = std::min(d, config_.range_m);
+  Vec3 x_new = step < d ? p_near + (x_rand - p_near) * (step / d) : x_rand;
   // A node that cannot lie on a better path than the current one is not worth a check.
   const bool solved = goal_node_ >= 0;
   const double c_best = solved ? cost_[static_cast<std::size_t>(goal_node_)] : std::numeric_limits<double>::infinity();
   if (solved && distance(start_, x_new) + distance(x_new, goal_) >= c_best) return;
-  if (!check(p_near, x_new)) return;
+  if (!check(p_near, x_new)) {
+    const double short_step = step * config_.short_step_fraction;
+    if (short_step < kSamePointM) return;
+    x_new = p_near + (x_rand - p_near) * (short_step / d);
+    if (solved && distance(start_, x_new) + distance(x_new, goal_) >= c_best) return;
+    if (!check(p_near, x_new)) return;
+  }
 
   // Choose the parent: neighbours in order of the cost through them, first free edge wins.
   const std::int32_t k = neighbourCount();

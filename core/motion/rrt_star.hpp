@@ -43,6 +43,9 @@ struct RrtConfig {
   bool try_direct = true;        // check the straight line first
   std::uint64_t seed = 1;
   std::uint64_t max_work = 0;    // per plan() / resume() call; 0 = only the caller's budget
+  // An extension that collides is tried once more at this fraction of its length (0 = never): a
+  // tree rooted in a pocket narrower than range_m grows at all.
+  double short_step_fraction = 0.0;
 };
 
 enum class PlanStatus : std::uint8_t {
@@ -89,6 +92,7 @@ class RrtStar {
   const RrtConfig& config() const { return config_; }
   void setSeed(std::uint64_t seed) { config_.seed = seed; }
   void setMaxWork(std::uint64_t units) { config_.max_work = units; }
+  void setShortStep(double fraction) { config_.short_step_fraction = fraction; }
 
  private:
   bool check(const Vec3& a, const Vec3& b);

@@ -330,6 +330,38 @@ TEST(RrtTube, TheTreeFromTheGoalFindsTheWayOutOfADeepTube) {
   EXPECT_LE(clock.now_, deadline + 2);
 }
 
+TEST(RrtPocket, ShortStepsLetATreeGrowInAPocketNarrowerThanItsRange) {
+  // A closed room whose free interior leaves the vehicle's centre 2 m each way, in 28 x 28 x 10 m of
+  // bounds (arch_bridge's searches from goals under the deck grew 1 to 6 nodes in 10 000
+  // iterations). A tree rooted inside grows only from the few samples that fall inside the room:
+  // every 4 m step towards any other hits a wall. Retried at a quarter of its length, a failed
+  // step adds a node 1 m towards the sample, and the tree spreads through the room.
+  VoxelGrid g = VoxelGrid::covering(0.5, {{-16, -16, -2}, {16, 16, 12}}, Occupancy::kFree);
+  g.fillBox({{-16, -16, -2}, {16, 16, -0.01}}, Occupancy::kOccupied);
+  g.fillBox({{-2, -2, 0}, {2, 2, 4}}, Occupancy::kOccupied);
+  g.fillBox({{-1.5, -1.5, 0.5}, {1.5, 1.5, 3.5}}, Occupancy::kFree);
+  CheckerConfig cc;
+  cc.vehicle = {0.3, 0.2};
+  CollisionChecker checker(cc);
+  ASSERT_EQ(checker.prepare(g, {{-14, -14, 0.5}, {14, 14, 10}}), CheckerStatus::kOk);
+  const Vec3 inside{-0.5, 0.5, 1.5}, outside{-10, 9, 5};
+  ASSERT_TRUE(checker.pointFree(inside));
+  RrtConfig c;
+  c.range_m = 4.0;
+  c.max_nodes = 4000;
+  RrtStar plain(c, checker);
+  exec::Budget b1 = exec::Budget::work(3000);
+  const PlanResult r1 = plain.plan(inside, outside, b1);
+  EXPECT_EQ(r1.status, PlanStatus::kNoPathWithinBudget);
+  c.short_step_fraction = 0.25;
+  RrtStar stepping(c, checker);
+  exec::Budget b2 = exec::Budget::work(3000);
+  const PlanResult r2 = stepping.plan(inside, outside, b2);
+  EXPECT_EQ(r2.status, PlanStatus::kNoPathWithinBudget);  // closed: no way out either way
+  EXPECT_LT(r1.nodes, 12);                // 7 here
+  EXPECT_GE(r2.nodes, 2 * r1.nodes + 4);  // 21 here
+}
+
 TEST_F(RrtScene, AnOrdinaryLegIsSearchedFromTheStartOnly) {
   // The search from the goal's share is on top: a leg the start's tree solves comes out exactly as
   // it would from one tree on the rest of the budget, and the share is not spent.
