@@ -836,10 +836,19 @@ void InspectionPlanner::blacklistPosition(inspect::PositionKey key, const Eigen:
 
 bool InspectionPlanner::blameGoal(inspect::PositionKey key) {
   if (!startSideFailure(counters_.last_leg_failure)) return true;  // the goal itself is blocked, unknown or outside
-  // A polar sample is off every lattice, in a pocket by construction: no path there is taken as
-  // the goal's fault, not a sign that the vehicle is stuck (covered_bridge: polar samples inside
-  // the roofed deck, reached only through its ends, cost a retreat every third failure).
-  if (inspect::isPolarKey(key)) return true;
+  // A polar sample is off every lattice, in a pocket by construction: no path there is no sign
+  // that the vehicle is stuck (covered_bridge: polar samples inside the roofed deck, reached only
+  // through its ends, cost a retreat every third failure), so it counts nothing towards a retreat.
+  // But one failure is not enough against it either: the pocket may open as the map grows round
+  // it (arch_bridge, scene seed 2: sixteen samples under the deck failed from one place within
+  // 0.2 s, all in a pocket of the snapshot that let their searches from the goal grow 4 or 5 nodes;
+  // flown to a few seconds later they were reached, one after the other). It goes on its second.
+  if (inspect::isPolarKey(key)) {
+    if (struck_.contains(key)) return true;
+    struck_.insert(key);
+    ++counters_.budget_strikes;
+    return false;
+  }
   if ((vehicle_.position_enu_m - stuck_origin_).norm() > 1.0) {
     stuck_origin_ = vehicle_.position_enu_m;
     stuck_count_ = 0;

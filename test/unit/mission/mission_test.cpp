@@ -329,7 +329,7 @@ void flyUntil(RetreatRig& r, Done done) {
   }
 }
 
-TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
+TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {
   // A band of 2.1-2.4 m with no margins: the wall's front faces are inspectable only from their
   // polar samples (core/inspect's CandidatesSpecial test). Every leg runs out of budget.
   RetreatRig r([](PlannerSettings& s) {
@@ -339,11 +339,12 @@ TEST(InspectionPlanner, BlamesAPolarStopAtOnceWhenItsLegFindsNoPath) {
     s.defer_polar = false;  // from the first iteration
   });
   r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
-  flyUntil(r, [&] { return r.p->counters().leg_plan_failures >= 8 || r.p->counters().retreats > 0; });
+  flyUntil(r, [&] { return r.p->counters().blacklisted >= 4 || r.p->counters().retreats > 0; });
   const PlannerCounters& c = r.p->counters();
-  ASSERT_GE(c.leg_plan_failures, 8u);
-  EXPECT_EQ(c.blacklisted, c.leg_plan_failures) << "each failed polar stop is blacklisted at once";
-  EXPECT_EQ(c.budget_strikes, 0u) << "and not merely struck";
+  ASSERT_GE(c.blacklisted, 4u);
+  // Each failure strikes a polar stop or blacklists one struck before: never at once.
+  EXPECT_EQ(c.blacklisted + c.budget_strikes, c.leg_plan_failures);
+  EXPECT_LE(c.blacklisted, c.budget_strikes) << "a polar stop is struck before it is blacklisted";
   EXPECT_EQ(c.retreats, 0u) << "polar failures do not count towards being stuck";
 }
 
