@@ -93,9 +93,12 @@ void Vlp16Receiver::handle(std::size_t bytes) {
     }
     ++counters_.data_packets;
     counters_.points += d.point_count;
-    newest_valid_ = true;
-    newest_end_us_ = static_cast<double>(d.timestamp_us) + firingOffset_us(d.return_mode, kBlocksPerPacket - 1, kChannelsPerBlock - 1);
     assembler_.addPoints(std::span<const Point>(points_.data(), d.point_count));
+    // On the scans' scale: past the top of the hour the packet's own time starts again at 0, the
+    // scans' goes on (the assembler has just seen this packet's points, wrap included).
+    newest_valid_ = true;
+    newest_end_us_ = static_cast<double>(d.timestamp_us) + firingOffset_us(d.return_mode, kBlocksPerPacket - 1, kChannelsPerBlock - 1) +
+                     assembler_.hourBaseUs();
     return;
   }
   if (bytes == kPositionPacketBytes) {

@@ -75,7 +75,10 @@ struct PollResult {
   std::size_t data_datagrams = 0;
   std::size_t position_datagrams = 0;
   bool more_pending = false;  // stopped at a bound or the budget, not because the queue was empty
-  // The last firing time (µs past the hour) of the newest data packet this poll decoded; with the
+  // The last firing time of the newest data packet this poll decoded, on the scans' unwrapped scale
+  // (µs past the hour the stream began in, as Scan times: an hour later past each top of the
+  // hour, where the packet's own stamp starts again at 0; mixing the two scales reset firmware's
+  // sensor-to-clock offset twice a poll past the hour, see PoseHistory); with the
   // clock read after the poll it bounds the sensor-to-clock offset from above (firmware's
   // PoseHistory keeps the smallest such bound). A packet is at most 1.33 ms old when the next one
   // arrives, so this bound is tighter than a revolution's end, which a 100 Hz task reads up to a

@@ -93,6 +93,10 @@ class ScanAssembler {
   const ScanCounters& counters() const { return counters_; }
   std::size_t pendingPoints() const { return size_; }
 
+  // What the points handed out so far were shifted by (a whole number of hours): a raw time past
+  // the hour plus this is on the scans' unwrapped scale.
+  double hourBaseUs() const { return hour_base_us_; }
+
  private:
   void emit(bool complete);
   double relativeAzimuth_deg(float azimuth_deg) const;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "core/exec/alloc_hooks.hpp"
@@ -116,6 +117,49 @@ TEST(Vlp16Receiver, SameScansAsTheDirectPath) {
   EXPECT_GE(sink.sizes.size(), 3u) << "603 packets are several revolutions";
   EXPECT_EQ(receiver.counters().scans, sink.sizes.size());
   EXPECT_EQ(receiver.counters().points, receiver.decoder().counters().points_out);
+}
+
+TEST(Vlp16Receiver, NewestFiringStaysOnTheScansScaleAcrossTheTopOfTheHour) {
+  // The recording restamped to cross the top of the hour 40 ms in. The packets' own stamps start again at 0 there; the scans' times and the newest
+  // firing a poll reports go on past 3.6e9 together (firmware takes the sensor-to-clock offset
+  // from both: on two scales it was reset twice a poll, a whole hour apart).
+  const Recording rec = dualReturnRecording();
+  ASSERT_GE(rec.payloads.size(), 300u);
+  std::vector<std::vector<std::uint8_t>> packets;
+  auto stamp = [](std::span<const std::uint8_t> p) {
+    return static_cast<std::uint32_t>(p[kTimestampOffset]) | static_cast<std::uint32_t>(p[kTimestampOffset + 1]) << 8 |
+           static_cast<std::uint32_t>(p[kTimestampOffset + 2]) << 16 | static_cast<std::uint32_t>(p[kTimestampOffset + 3]) << 24;
+  };
+  const std::uint32_t first = stamp(rec.payloads[0]);
+  constexpr std::uint64_t kHour = 3'600'000'000ull;
+  for (std::size_t i = 0; i < 300; ++i) {
+    std::vector<std::uint8_t> p(rec.payloads[i].begin(), rec.payloads[i].end());
+    if (p.size() != kDataPacketBytes) continue;
+    const std::uint64_t t = (kHour - 40'000 + (stamp(rec.payloads[i]) - first)) % kHour;
+    for (int b = 0; b < 4; ++b) p[kTimestampOffset + b] = static_cast<std::uint8_t>(t >> (8 * b));
+    packets.push_back(std::move(p));
+  }
+  sim::MemoryDatagramPair link(kLinkSlots, kLinkSlotBytes);
+  RecordingSink sink;
+  Vlp16Receiver receiver(ReceiverConfig{}, link.b(), nullptr, sink);
+  std::vector<double> newest;
+  for (std::size_t sent = 0; sent < packets.size();) {
+    for (int i = 0; i < 15 && sent < packets.size(); ++i) ASSERT_EQ(link.a().send(packets[sent++]).status, exec::IoStatus::kOk);
+    const PollResult r = receiver.poll();
+    ASSERT_TRUE(r.newest_valid);
+    newest.push_back(r.newest_end_us);
+  }
+  receiver.flush();
+  ASSERT_GE(newest.size(), 10u);
+  EXPECT_LT(newest.front(), static_cast<double>(kHour));
+  EXPECT_GT(newest.back(), static_cast<double>(kHour)) << "past the hour, on the scans' scale";
+  for (std::size_t i = 1; i < newest.size(); ++i) {
+    EXPECT_GT(newest[i], newest[i - 1]);
+    EXPECT_LT(newest[i] - newest[i - 1], 50'000.0) << "no jump of an hour at poll " << i;
+  }
+  ASSERT_FALSE(sink.first_times.empty());
+  EXPECT_GT(sink.first_times.back(), static_cast<double>(kHour));
+  EXPECT_LT(std::abs(sink.first_times.back() - newest.back()), 200'000.0) << "one scale: within a revolution or two";
 }
 
 TEST(Vlp16Receiver, BoundedWorkPerPoll) {
