@@ -50,12 +50,10 @@ constexpr std::int32_t kFrontierPlansPerStep = 4;
 // Quarter turns in place before a frontier search counts as having found nothing.
 constexpr std::int32_t kLookTurns = 4;
 
-// The planner searched and found nothing (as opposed to a goal or start it refused outright).
-bool noPath(motion::PlanStatus s) { return s == motion::PlanStatus::kNoPathWithinBudget || s == motion::PlanStatus::kPoolExhausted; }
 
 // Leg plan failures that say nothing against the goal: the start is blocked or boxed in.
 bool startSideFailure(motion::PlanStatus s) {
-  return noPath(s) || s == motion::PlanStatus::kStartInCollision || s == motion::PlanStatus::kStartOutsideBounds ||
+  return motion::noPathFound(s) || s == motion::PlanStatus::kStartInCollision || s == motion::PlanStatus::kStartOutsideBounds ||
          s == motion::PlanStatus::kNotPrepared;
 }
 
@@ -626,7 +624,7 @@ void InspectionPlanner::stepLazy(exec::Budget& budget) {
     const auto vp = builder_.viewpoint(r.blacklisted);
     const inspect::PositionKey key = vp ? vp->position_key : 0;
     if (blameGoal(key)) {
-      blacklistPosition(key, vp ? vp->position_enu_m : vehicle_.position_enu_m, noPath(counters_.last_leg_failure));
+      blacklistPosition(key, vp ? vp->position_enu_m : vehicle_.position_enu_m, motion::noPathFound(counters_.last_leg_failure));
       ++counters_.blacklisted;
     } else if (stuck_count_ >= settings_.stuck_failures && !leg_ready_) {
       planRetreat();
@@ -705,7 +703,7 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
     const motion::PlannerResult r = leg_planner_.plan(*from, toMotion(goal), b);
     budget.charge(b.workUsed());
     failure = r.status;
-    if (noPath(r.status)) {
+    if (motion::noPathFound(r.status)) {
       break;  // a fresh snapshot would not change that
     }
     if (motion::hasPath(r.status)) {
@@ -773,7 +771,7 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
     return;
   }
   if (blameGoal(s.key)) {
-    blacklistPosition(s.key, s.position_enu_m, noPath(counters_.last_leg_failure));
+    blacklistPosition(s.key, s.position_enu_m, motion::noPathFound(counters_.last_leg_failure));
     ++counters_.blacklisted;
   }
   if (stuck_count_ >= settings_.stuck_failures && planRetreat()) {

@@ -41,7 +41,6 @@ void addEffort(PlanResult& into, const PlanResult& earlier) {
   into.segment_checks += earlier.segment_checks;
   into.work_used += earlier.work_used;
 }
-bool searchFailed(PlanStatus s) { return s == PlanStatus::kNoPathWithinBudget || s == PlanStatus::kPoolExhausted; }
 }  // namespace
 
 PlannerResult PointToPointPlanner::planCapped(const Vec3& start_m, const Vec3& goal_m, exec::Budget& budget,
@@ -91,12 +90,12 @@ PlannerResult PointToPointPlanner::planCapped(const Vec3& start_m, const Vec3& g
   std::uint64_t search_used = budget.workUsed() - used_before;
   // The search from the goal: its own share and what the first search left of its.
   const std::uint64_t second_cap = std::min(all - std::min(all, reserve), configured);
-  if (reverse_fraction > 0.0 && searchFailed(r.rrt.status) && !budget.exhausted() && search_used < second_cap) {
+  if (reverse_fraction > 0.0 && noPathFound(r.rrt.status) && !budget.exhausted() && search_used < second_cap) {
     const PlanResult forward = r.rrt;
-    // It starts where a path could not be found to, often a pocket narrower than the range.
+    // It starts where a path could not be found to, often a pocket narrower than the range (its
+    // late search below keeps the short steps; they are reset at the end).
     rrt_.setShortStep(config_.reverse_short_step_fraction);
     r.rrt = search(goal_m, start_m, second_end_us, second_cap - search_used);
-    rrt_.setShortStep(config_.rrt.short_step_fraction);
     addEffort(r.rrt, forward);
     r.reversed = true;
     search_used = budget.workUsed() - used_before;
@@ -108,13 +107,12 @@ PlannerResult PointToPointPlanner::planCapped(const Vec3& start_m, const Vec3& g
       !r.rrt.pool_full && !budget.exhausted() && search_used < search_cap) {
     const PlanResult before = r.rrt;
     exec::Budget late = childBudget(budget, clock_, config_.late_search_fraction, search_cap - search_used);
-    if (r.reversed) rrt_.setShortStep(config_.reverse_short_step_fraction);
     r.rrt = rrt_.resume(late);
-    rrt_.setShortStep(config_.rrt.short_step_fraction);
     addEffort(r.rrt, before);
     budget.charge(late.workUsed());
     time_stop = late.timeLeftUs() == 0;
   }
+  rrt_.setShortStep(config_.rrt.short_step_fraction);
   r.status = r.rrt.status;
   if (r.status == PlanStatus::kNoPathWithinBudget) {
     // Whose limit stopped the search: the caller's (deadline, or its work left was the tighter

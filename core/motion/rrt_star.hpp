@@ -64,6 +64,8 @@ enum class PlanStatus : std::uint8_t {
 };
 const char* toString(PlanStatus s);
 inline bool hasPath(PlanStatus s) { return s == PlanStatus::kSolved || s == PlanStatus::kStartEqualsGoal; }
+// The search ran and found nothing (as opposed to a start or goal refused before any search).
+inline bool noPathFound(PlanStatus s) { return s == PlanStatus::kNoPathWithinBudget || s == PlanStatus::kPoolExhausted; }
 
 struct PlanResult {
   PlanStatus status = PlanStatus::kNotPrepared;
