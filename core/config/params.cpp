@@ -240,6 +240,8 @@ constexpr std::array kSchema{
                "Spin rate of the simulated VLP-16 (5 to 20 rev/s like the real one)."),
     intParam(GATSBI_PARAM(sitl, lidar_revolution_stride), "", 1, 1, 10,
              "Cast and send one revolution of the simulated VLP-16 in this many; the others are skipped (the sensor still spins at its rate, so packets keep their real spacing and the scans their real density). 1: every revolution, as on the vehicle; more: a faster SITL with fewer scans."),
+    floatParam(GATSBI_PARAM(sitl, lidar_clock_start_s), "s", 0.0, 0.0, 3599.0,
+               "The simulated VLP-16's clock when the simulation starts, in seconds past the top of the hour. The sensor stamps its packets in µs past the hour and starts again at 0 there, as a real one does at every top of its clock's hour; 3500 puts the wrap 100 s into the flight."),
 };
 
 #undef GATSBI_PARAM

@@ -185,6 +185,7 @@ struct Params {
     std::uint64_t seed = 0;
     double lidar_revolutions_per_s = 0.0;
     std::uint32_t lidar_revolution_stride = 0;
+    double lidar_clock_start_s = 0.0;
     bool operator==(const Sitl&) const = default;
   } sitl;
 

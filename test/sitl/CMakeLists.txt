@@ -1,8 +1,9 @@
 # gatsbi-sitl end to end (tools/sitl/runner): a full waypoint lap of the default scene, an inspection
 # of a small block by the GATSBI loop and by the oracle (checked from the run folder), two runs with
 # the same seed giving the same log_sha256, malformed scene files refused with exit 2, and a block
-# standing below z = 0 inspected there too; the LiDAR revolution stride (packets 3:1 at 1 and 3).
-foreach(case lap inspect oracle determinism refused sunken stride)
+# standing below z = 0 inspected there too; the LiDAR revolution stride (packets 3:1 at 1 and 3); the
+# same flight with the LiDAR's clock wrapping at the top of the hour 10 s in.
+foreach(case lap inspect oracle determinism refused sunken stride hour)
   add_test(NAME sitl_runner_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sitl_runner_test.sh $<TARGET_FILE:gatsbi-sitl> ${case}
                    ${CMAKE_CURRENT_BINARY_DIR}/work_${case} ${PROJECT_SOURCE_DIR}/config)

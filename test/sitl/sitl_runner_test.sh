@@ -153,6 +153,37 @@ PY
     [ "$a" = "$(sha256sum "$work/a/flight.log" | cut -d' ' -f1)" ] || fail "log_sha256 is not sha256(flight.log)"
     echo "PASS determinism $a"
     ;;
+  hour)
+    # sitl.lidar_clock_start_s: the VLP-16 stamps µs past the top of the hour and starts again at 0
+    # there. With its clock 10 s before the hour the flight must be the one without a wrap: the
+    # same path, the same map (before the receiver reported its newest firing on the scans' scale,
+    # the pose offset reset twice a poll past the hour and the map grew phantom structure).
+    src_config=${4:?hour needs the source config directory}
+    block_stl "$work/block.stl"
+    for v in 0 3590; do
+      mkdir -p "$work/c$v"
+      cp "$src_config/schedule.toml" "$work/c$v/"
+      sed "/^lidar_clock_start_s = /d; s/^\[sitl\]$/[sitl]\nlidar_clock_start_s = $v/" "$src_config/sitl.toml" > "$work/c$v/sitl.toml"
+      grep -q "^lidar_clock_start_s = $v$" "$work/c$v/sitl.toml" || fail "no lidar_clock_start_s in sitl.toml"
+      "$sitl" --scene "$work/block.stl" --config "$work/c$v/sitl.toml" --no-oracle --images none \
+              --max-sim-s 120 --out "$work/r$v" --json > "$work/r$v.txt" 2> "$work/r$v.err"
+      [ -s "$work/r$v/result.json" ] || fail "clock $v: no result.json: $(tail -3 $work/r$v.err)"
+    done
+    python3 - "$work" <<'PY' || exit 1
+import json, sys
+w = sys.argv[1]
+r0, r1 = (json.load(open(f"{w}/r{v}/result.json")) for v in (0, 3590))
+assert (r0["lidar_clock_start_s"], r1["lidar_clock_start_s"]) == (0, 3590), "result.json does not say the clock"
+assert r1["sim_time_s"] > 20, "the run ended before the hour"
+for k in ["map_infrastructure_voxels", "inspected_voxels", "captures", "flight_distance_m"]:
+    assert r0[k] == r1[k], f"{k}: {r0[k]} without the wrap, {r1[k]} across it"
+assert r1["sensor_attitude_error_p99_deg"] < 0.25 and r1["sensor_position_error_max_m"] < 0.1, (
+    r1["sensor_attitude_error_p99_deg"], r1["sensor_position_error_max_m"])
+assert open(f"{w}/r0/path.csv").read() == open(f"{w}/r3590/path.csv").read(), "the path differs across the hour"
+print(f"PASS hour: {r1['map_infrastructure_voxels']} infrastructure voxels mapped and {r1['inspected_voxels']} inspected "
+      f"with and without the wrap 10 s in, attitude error p99 {r1['sensor_attitude_error_p99_deg']} deg")
+PY
+    ;;
   stride)
     # sitl.lidar_revolution_stride: the runner casts one revolution in N and the packets keep the
     # sensor's spacing (754 a second in strongest-return mode), so N = 1 and N = 3 send 3:1.

@@ -486,6 +486,7 @@ int main(int argc, char** argv) {
   lidar_config.rpm = params.sitl.lidar_revolutions_per_s * 60.0;
   lidar_config.max_range_m = params.lidar.max_range_m;
   lidar_config.revolution_stride = params.sitl.lidar_revolution_stride;
+  lidar_config.hour_offset_us = static_cast<std::int64_t>(std::llround(params.sitl.lidar_clock_start_s * 1e6));
   sitl::Vlp16Emulator lidar(scene->world, lidar_config);
   sitl::LabelSideChannel labels(lidar_config.hour_offset_us);
   sitl::CameraIntrinsics intrinsics;
@@ -875,7 +876,7 @@ int main(int argc, char** argv) {
     << ", \"map_bn_voxels\": " << mc.infra_uninspected << ", \"map_bi_voxels\": " << mc.infra_inspected
     << ", \"map_obstacle_voxels\": " << mc.obstacle << ", \"map_free_voxels\": " << mc.free
     << ", \"label_lookups\": " << labels.lookedUp() << ", \"label_misses\": " << labels.misses()
-    << ", \"lidar_packets\": " << lidar.stats().packets << ", \"lidar_revolution_stride\": " << lidar_config.revolution_stride << ", \"frames_compute_s\": " << num(frames_compute_s, 3)
+    << ", \"lidar_packets\": " << lidar.stats().packets << ", \"lidar_revolution_stride\": " << lidar_config.revolution_stride << ", \"lidar_clock_start_s\": " << num(params.sitl.lidar_clock_start_s, 3) << ", \"frames_compute_s\": " << num(frames_compute_s, 3)
     << ", \"ground_z_m\": " << num(scene->ground_z_m, 3) << ", \"sim_time_s\": " << num(t * 1e-6, 2)
     << ", \"wall_time_s\": " << num(wall_s, 2) << ", \"realtime_factor\": " << num(t * 1e-6 / std::max(wall_s, 1e-9), 1)
     << "}";
