@@ -620,6 +620,7 @@ void InspectionPlanner::stepLazy(exec::Budget& budget) {
   if (r.outcome == motion::LazyOutcome::kBlacklist) {
     // As for the tour's legs: a failure at the start's end strikes the stop, and a stuck vehicle
     // backs out along its track before the next iteration.
+    ++counters_.lazy_leg_failures;
     counters_.last_leg_failure = leg_planner_.last().status;
     const auto vp = builder_.viewpoint(r.blacklisted);
     const inspect::PositionKey key = vp ? vp->position_key : 0;
@@ -1152,12 +1153,13 @@ std::size_t InspectionPlanner::describe(std::span<char> out) const {
   const int n = std::snprintf(
       out.data(), out.size(),
       "stage=%.*s iterations=%llu legs=%llu frontier_legs=%llu skipped=%llu blacklisted=%llu lazy_updates=%llu "
-      "leg_failures=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
+      "lazy_failures=%llu leg_failures=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
       "finish=\"%s\"",
       static_cast<int>(toString(stage_).size()), toString(stage_).data(), static_cast<unsigned long long>(counters_.iterations),
       static_cast<unsigned long long>(counters_.legs), static_cast<unsigned long long>(counters_.frontier_legs),
       static_cast<unsigned long long>(counters_.viewpoints_skipped), static_cast<unsigned long long>(counters_.blacklisted),
-      static_cast<unsigned long long>(counters_.lazy_updates), static_cast<unsigned long long>(counters_.leg_plan_failures),
+      static_cast<unsigned long long>(counters_.lazy_updates), static_cast<unsigned long long>(counters_.lazy_leg_failures),
+      static_cast<unsigned long long>(counters_.leg_plan_failures),
       static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.leg_checks),
       static_cast<unsigned long long>(counters_.legs_blocked), static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
       uninspectable_.size(), finish_reason_.c_str());

@@ -162,6 +162,7 @@ struct PlannerCounters {
   std::uint64_t viewpoints_skipped = 0;   // already inspected when their turn came
   std::uint64_t blacklisted = 0;
   std::uint64_t lazy_updates = 0;         // edges whose cost the lazy evaluation replaced
+  std::uint64_t lazy_leg_failures = 0;    // first legs the lazy evaluation found no path for (not in leg_plan_failures)
   std::uint64_t leg_snapshots = 0;        // collision snapshots made for a leg (the iteration's too old or too small)
   std::uint64_t leg_checks = 0;           // in-flight checks of the rest of a leg (leg_check_period_s)
   std::uint64_t legs_blocked = 0;         // of which found structure mapped across it: the executive stopped

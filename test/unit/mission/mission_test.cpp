@@ -292,6 +292,32 @@ TEST(InspectionPlanner, BacksOutAlongItsTrackWhenLegPlansKeepRunningOutOfBudget)
   EXPECT_EQ(leg.stop.position_enu_m, leg.points_enu_m[leg.point_count - 1]);
 }
 
+TEST(InspectionPlanner, CountsTheLazyEvaluationsFirstLegsWithNoPathApart) {
+  // The lazy evaluation of the tour's first edge plans with its own budget; with a pool of two
+  // nodes no search finds a path, the lazy evaluation's included. Its failures (which strike or
+  // blacklist the stop like a leg's) are counted as lazy failures, apart from the legs planned to
+  // be flown.
+  RetreatRig r([](PlannerSettings& s) { s.legs.rrt.max_nodes = 2; });
+  Leg leg;
+  for (int frame = 0; frame < 5'000 && r.p->counters().lazy_leg_failures < 2; ++frame) {
+    r.v.t_s += 0.01;
+    exec::Budget b = exec::Budget::work(2'000'000);
+    const std::uint64_t lazy_before = r.p->counters().lazy_leg_failures;
+    r.p->step(b);
+    if (r.p->counters().lazy_leg_failures > lazy_before) EXPECT_TRUE(motion::noPathFound(r.p->counters().last_leg_failure));
+    ASSERT_NE(r.p->nextLeg(r.v, leg), LegRequest::kLeg) << "no leg can be planned with two nodes";
+  }
+  ASSERT_GE(r.p->counters().lazy_leg_failures, 2u);
+  std::uint64_t by_reason = 0;
+  for (const std::uint64_t n : r.p->counters().leg_failures_by_status) by_reason += n;
+  EXPECT_EQ(by_reason, r.p->counters().leg_plan_failures) << "the legs' failures by reason are the legs' alone";
+  EXPECT_GE(r.p->counters().budget_strikes + r.p->counters().blacklisted, 1u) << "the stop is struck or blacklisted as for a leg";
+  char text[512];
+  const std::size_t n = r.p->describe(text);
+  const std::string want = "lazy_failures=" + std::to_string(r.p->counters().lazy_leg_failures) + " ";
+  EXPECT_NE(std::string_view(text, n).find(want), std::string_view::npos) << std::string_view(text, n);
+}
+
 TEST(InspectionPlanner, BacksOutNoFurtherThanFourRetreatsAlongATrackThatFoldsBack) {
   // To and fro along x = 3.5 between y = -2.5 and 2.5, then to where the planner gets stuck
   // (3.5, -0.5, 3.5): no crumb of the last 40 m is retreat_m (4 m) away, so walking the track
