@@ -28,24 +28,30 @@ class Leftovers : public ::testing::Test {
 
     // The onboard map: the cube's +x side (x = 2.95) scanned from 4.5 m in front of it. The space
     // in front is carved free; the other sides stay unknown.
+    scanCube(0.0);
+    ASSERT_EQ(onboard_->label({2, 1, 1}), map::Label::kInfraUninspected);
+    ASSERT_EQ(onboard_->label({3, 1, 1}), map::Label::kFree);
+    ASSERT_EQ(onboard_->label({1, 1, 1}), map::Label::kUnknown);
+  }
+
+  // The onboard map afresh (surface_face_band `band`), the cube's +x side scanned three times.
+  void scanCube(double band) {
     map::MapConfig mc;
     mc.resolution_m = 1.0;
     mc.memory_mib = 16;
+    mc.surface_face_band = band;
     onboard_.emplace(mc);
     std::vector<Eigen::Vector3f> pts;
     for (int a = 0; a < 30; ++a)
       for (int b = 0; b < 30; ++b) pts.emplace_back(2.95f, 0.05f + 0.1f * static_cast<float>(a), 0.05f + 0.1f * static_cast<float>(b));
     const std::vector<map::PointClass> cls(pts.size(), map::PointClass::kInfrastructure);
     for (int scan = 0; scan < 3; ++scan) onboard_->integrateScan({Eigen::Vector3d(7.5, 1.5, 1.5), pts, cls});
-    ASSERT_EQ(onboard_->label({2, 1, 1}), map::Label::kInfraUninspected);
-    ASSERT_EQ(onboard_->label({3, 1, 1}), map::Label::kFree);
-    ASSERT_EQ(onboard_->label({1, 1, 1}), map::Label::kUnknown);
   }
 
   // classifyLeftovers over the faces of one voxel, (2,1,1) unless told, that `keep` selects.
   template <class Keep>
   LeftoverReasons classify(const ViewParams& view, bool half_lattice, const PolarSampling* polar, Keep keep,
-                           VoxelKey voxel = {2, 1, 1}) {
+                           VoxelKey voxel = {2, 1, 1}, double reach_clearance_m = -1.0) {
     std::vector<VoxelFace> faces;
     for (const VoxelFace& f : truth_->exposedFaces())
       if (f.voxel == voxel && keep(f)) faces.push_back(f);
@@ -56,11 +62,11 @@ class Leftovers : public ::testing::Test {
     const auto insp = computeInspectable(*truth_, faces, io);
     const std::vector<std::uint8_t> done(1, done_);
     const std::vector<std::int32_t> face_voxel(faces.size(), 0);
-    return classifyLeftovers(*truth_, faces, insp, done, face_voxel, *onboard_, view, kClearanceM, half_lattice, polar);
+    return classifyLeftovers(*truth_, faces, insp, done, face_voxel, *onboard_, view, kClearanceM, half_lattice, polar, reach_clearance_m);
   }
 
   static std::uint64_t total(const LeftoverReasons& r) {
-    return r.face_not_free + r.witness_occupied + r.witness_unknown + r.sight_blocked + r.grid_only_off + r.map_ok;
+    return r.face_not_free + r.witness_occupied + r.witness_unknown + r.sight_blocked + r.grid_only_off + r.map_refused + r.map_ok;
   }
 
   static constexpr double kClearanceM = 0.5;
@@ -125,6 +131,38 @@ TEST_F(Leftovers, ABandBetweenVoxelCentresIsGridOnlyUnlessPolarSamplesAreOffered
   // A capture tolerance that eats the band leaves no polar sample.
   const PolarSampling tight{polar.plan_view, 0.15};
   EXPECT_EQ(classify(narrow, false, &tight, px).grid_only_off, 1u);
+}
+
+TEST_F(Leftovers, PositionsTheMapKeepsAwayFromASurfaceRunningOnAreRefusedNotPlannable) {
+  // The narrow band of the test above, its polar samples 5.70-5.90 m along x, within 0.5 m of
+  // y = z = 1.5 (voxel (5, 1, 1)). A plate the onboard map sees (not in the truth) leans through
+  // voxel (7, 1, 1) from x = 7.02 to 7.30: its -x face is crossed, so the free voxel (6, 1, 1) may
+  // hold surface (map.surface_face_band). The witness's ball (0.5 m) stays in free voxels, and the
+  // witness's check does not ask about reach; the generator keeps every sample 0.5 m from voxel 6
+  // and offers none: map_refused, not map_ok.
+  ViewParams narrow;
+  narrow.min_m = 2.7;
+  narrow.max_m = 2.9;
+  narrow.cone_rad = 10.0 * kDeg;
+  const PolarSampling polar{inspect::ViewModel{narrow.cone_rad, narrow.min_m, narrow.max_m, narrow.half_fov_rad}, 0.0};
+  auto px = [](const VoxelFace& f) { return f.dir == FaceDir::kPosX; };
+  scanCube(0.125);
+  std::vector<Eigen::Vector3f> plate;
+  for (int a = 0; a < 10; ++a)
+    for (int b = 0; b < 10; ++b) {
+      const float z = 1.05f + 0.1f * static_cast<float>(b);
+      plate.emplace_back(7.02f + 0.28f * (z - 1.0f), 1.05f + 0.1f * static_cast<float>(a), z);
+    }
+  const std::vector<map::PointClass> cls(plate.size(), map::PointClass::kObstacle);
+  for (int scan = 0; scan < 3; ++scan) onboard_->integrateScan({Eigen::Vector3d(7.5, 1.5, 6.5), plate, cls});
+  ASSERT_EQ(onboard_->label({7, 1, 1}), map::Label::kObstacle);
+  ASSERT_EQ(onboard_->label({6, 1, 1}), map::Label::kFree);
+  ASSERT_NE(onboard_->surfaceFaces({7, 1, 1}) & (1u << static_cast<int>(map::Face::kNegX)), 0u);
+  const LeftoverReasons refused = classify(narrow, false, &polar, px, {2, 1, 1}, kClearanceM);
+  EXPECT_EQ(refused.map_refused, 1u);
+  EXPECT_EQ(total(refused), 1u);
+  // Kept only 0.05 m from where the surface may run on, every sample is more than that from voxel 6.
+  EXPECT_EQ(classify(narrow, false, &polar, px, {2, 1, 1}, 0.05).map_ok, 1u);
 }
 
 }  // namespace

@@ -12,7 +12,19 @@ namespace {
 map::VoxelIndex toMap(const VoxelKey& v) { return {v.i, v.j, v.k}; }
 
 // Stages a face can reach, in order; a voxel keeps the furthest of its faces.
-enum Stage : int { kFaceNotFree = 0, kWitnessOccupied, kWitnessUnknown, kSightBlocked, kGridOnlyOff, kMapOk };
+enum Stage : int { kFaceNotFree = 0, kWitnessOccupied, kWitnessUnknown, kSightBlocked, kGridOnlyOff, kMapRefused, kMapOk };
+
+// What the onboard map says of a position the generator could offer for a face: known free with
+// the clearance (and kept reach_clearance_m from where a mapped surface may run on, as the
+// generator's isKnownFree does), the face centre in sight. Null: not asked (the truth alone).
+struct OnboardCheck {
+  const map::SemanticMap& map;
+  double clearance_m;
+  double reach_clearance_m;
+  bool accepts(const VoxelGrid& truth, const VoxelFace& f, const Vec3& p) const {
+    return map.isKnownFree(p, clearance_m, reach_clearance_m) && map.lineOfSight(p, truth.faceCentre(f), toMap(f.voxel));
+  }
+};
 
 // Position p, camera aimed at the face centre c, inspects face f in the truth with the clearance.
 bool inspectsFrom(const VoxelGrid& truth, const VoxelFace& f, const Vec3& c, const Vec3& p, const ViewParams& view, double clearance_m) {
@@ -22,8 +34,10 @@ bool inspectsFrom(const VoxelGrid& truth, const VoxelFace& f, const Vec3& c, con
 
 // Some position the viewpoint generator can offer (a voxel centre, or with half_lattice a point of
 // the half-voxel lattice, its fallback) within the band of face f passes the rule in the truth,
-// camera aimed at the face centre, with the clearance.
-bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, bool half_lattice) {
+// camera aimed at the face centre, with the clearance (and, when `onboard` is given, the onboard
+// map accepts it too).
+bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, bool half_lattice,
+                    const OnboardCheck* onboard) {
   const double r = truth.resolution_m();
   const int div = half_lattice ? 2 : 1;
   const double h = r / div;
@@ -36,25 +50,26 @@ bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams
         const Vec3 p = base + h * Vec3(di, dj, dk);
         const double d = (p - c).norm();
         if (d < view.min_m || d > view.max_m) continue;  // cheap first
-        if (inspectsFrom(truth, f, c, p, view, clearance_m)) return true;
+        if (inspectsFrom(truth, f, c, p, view, clearance_m) && (onboard == nullptr || onboard->accepts(truth, f, p))) return true;
       }
   return false;
 }
 
 // With the polar fallback, the generator's own polar samples of face f (its planning view and
 // capture tolerance) are offered too: one of them passes the rule in the truth, with the clearance.
-bool polarWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, const PolarSampling& polar) {
+bool polarWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, const PolarSampling& polar,
+                  const OnboardCheck* onboard) {
   const inspect::FaceRef ref{toMap(f.voxel), static_cast<map::Face>(static_cast<int>(f.dir))};
   const Vec3 c = truth.faceCentre(f);
   bool found = false;
   inspect::forEachPolarSample(ref, polar.plan_view, polar.margin_position_m, truth.resolution_m(), [&](std::uint32_t, const Eigen::Vector3d& p) {
-    found = found || inspectsFrom(truth, f, c, p, view, clearance_m);
+    found = found || (inspectsFrom(truth, f, c, p, view, clearance_m) && (onboard == nullptr || onboard->accepts(truth, f, p)));
   });
   return found;
 }
 
 int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, const map::SemanticMap& onboard,
-              const ViewParams& view, double clearance_m, bool half_lattice, const PolarSampling* polar) {
+              const ViewParams& view, double clearance_m, double reach_clearance_m, bool half_lattice, const PolarSampling* polar) {
   const map::VoxelIndex across = map::neighbour(toMap(f.voxel), static_cast<int>(f.dir));
   if (onboard.label(across) != map::Label::kFree) return kFaceNotFree;
   int occupied = 0, unknown = 0;
@@ -67,10 +82,13 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
   if (occupied > 0) return kWitnessOccupied;
   if (unknown > 0) return kWitnessUnknown;
   if (!onboard.lineOfSight(witness, truth.faceCentre(f), toMap(f.voxel))) return kSightBlocked;
-  if (!latticeWitness(truth, f, view, clearance_m, half_lattice) && (polar == nullptr || !polarWitness(truth, f, view, clearance_m, *polar))) {
-    return kGridOnlyOff;
-  }
-  return kMapOk;
+  const auto offered = [&](const OnboardCheck* check) {
+    return latticeWitness(truth, f, view, clearance_m, half_lattice, check) ||
+           (polar != nullptr && polarWitness(truth, f, view, clearance_m, *polar, check));
+  };
+  if (!offered(nullptr)) return kGridOnlyOff;
+  const OnboardCheck check{onboard, clearance_m, reach_clearance_m};
+  return offered(&check) ? kMapOk : kMapRefused;
 }
 
 }  // namespace
@@ -78,7 +96,8 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
 LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
                                   std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
                                   std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
-                                  const ViewParams& view, double clearance_m, bool half_lattice, const PolarSampling* polar) {
+                                  const ViewParams& view, double clearance_m, bool half_lattice, const PolarSampling* polar,
+                                  double reach_clearance_m) {
   LeftoverReasons out;
   for (std::size_t f = 0; f < faces.size();) {
     std::size_t end = f;
@@ -89,13 +108,15 @@ LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelF
       int best = -1;
       for (std::size_t g = f; g < end; ++g)
         if (inspectable[g].inspectable)
-          best = std::max(best, faceStage(truth, faces[g], inspectable[g].witness_enu_m, onboard, view, clearance_m, half_lattice, polar));
+          best = std::max(best, faceStage(truth, faces[g], inspectable[g].witness_enu_m, onboard, view, clearance_m, reach_clearance_m,
+                                          half_lattice, polar));
       switch (best) {
         case kFaceNotFree: ++out.face_not_free; break;
         case kWitnessOccupied: ++out.witness_occupied; break;
         case kWitnessUnknown: ++out.witness_unknown; break;
         case kSightBlocked: ++out.sight_blocked; break;
         case kGridOnlyOff: ++out.grid_only_off; break;
+        case kMapRefused: ++out.map_refused; break;
         case kMapOk: ++out.map_ok; break;
         default: break;  // not inspectable in the truth
       }

@@ -14,8 +14,12 @@
 //                   offers (voxel centres, and with half_lattice the half-voxel lattice it falls
 //                   back to, planner.half_voxel_viewpoints; with polar its polar samples,
 //                   planner.polar_viewpoints) passes the rule in the truth itself;
-//   map_ok          such a position passes in the truth and the witness in the onboard map:
-//                   the planner could have planned it (given up, blacklisted, or out of time).
+//   map_refused     such positions pass in the truth, but the onboard map refuses every one of them
+//                   as the generator would: not known free with the clearance, kept reach_clearance_m
+//                   from a free voxel a mapped surface may run into (map.surface_face_band), or the
+//                   face centre out of sight;
+//   map_ok          such a position passes in the truth and in the onboard map: the planner could
+//                   have planned it (given up, blacklisted, or out of time).
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -32,6 +36,7 @@ struct LeftoverReasons {
   std::uint64_t witness_unknown = 0;
   std::uint64_t sight_blocked = 0;
   std::uint64_t grid_only_off = 0;
+  std::uint64_t map_refused = 0;
   std::uint64_t map_ok = 0;
 };
 
@@ -43,11 +48,12 @@ struct PolarSampling {
 };
 
 // faces / inspectability as computeInspectable gave them (sorted by voxel); face_done[f] != 0 when
-// face f's voxel was inspected. Only voxels the onboard map labels BN are counted.
+// face f's voxel was inspected. Only voxels the onboard map labels BN are counted. reach_clearance_m
+// is the generator's (CandidateConfig::reach_clearance_m; negative: the clearance).
 LeftoverReasons classifyLeftovers(const VoxelGrid& truth, std::span<const VoxelFace> faces,
                                   std::span<const FaceInspectability> inspectable, std::span<const std::uint8_t> voxel_done,
                                   std::span<const std::int32_t> face_voxel, const map::SemanticMap& onboard,
                                   const ViewParams& view, double clearance_m, bool half_lattice,
-                                  const PolarSampling* polar = nullptr);
+                                  const PolarSampling* polar = nullptr, double reach_clearance_m = -1.0);
 
 }  // namespace gatsbi::sitl

@@ -782,7 +782,8 @@ int main(int argc, char** argv) {
   const sitl::PolarSampling polar{planner_candidates.planView(), planner_candidates.margin_position_m};
   const sitl::LeftoverReasons why_left =
       sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, clearance_m,
-                              params.planner.half_voxel_viewpoints, params.planner.polar_viewpoints ? &polar : nullptr);
+                              params.planner.half_voxel_viewpoints, params.planner.polar_viewpoints ? &polar : nullptr,
+                              planner_candidates.reach_clearance_m);
   const std::string sha = fileSha256(log_path);
   const auto& mc = topo.semanticMap().counts();
   const double inspected_pct = counts.inspectable_voxels == 0 ? 0.0 : 100.0 * inspected_voxels / counts.inspectable_voxels;
@@ -862,7 +863,7 @@ int main(int argc, char** argv) {
     << ", \"bi\": " << left_by_label[static_cast<std::size_t>(map::Label::kInfraInspected)] << "}"
     << ", \"uninspected_bn_why\": {\"face_not_free\": " << why_left.face_not_free << ", \"witness_occupied\": " << why_left.witness_occupied
     << ", \"witness_unknown\": " << why_left.witness_unknown << ", \"sight_blocked\": " << why_left.sight_blocked
-    << ", \"grid_only_off\": " << why_left.grid_only_off << ", \"map_ok\": " << why_left.map_ok << "}"
+    << ", \"grid_only_off\": " << why_left.grid_only_off << ", \"map_refused\": " << why_left.map_refused << ", \"map_ok\": " << why_left.map_ok << "}"
     << ", \"memory_budget_mib\": " << params.exec.memory_budget_mib
     << ", \"memory_peak_mib\": " << num(static_cast<double>(exec::globalArenaStats().peak_bytes) / (1 << 20), 1)
     << ", \"memory_refused\": " << exec::globalArenaStats().failures
