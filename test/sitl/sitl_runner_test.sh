@@ -67,6 +67,14 @@ print(f"PASS {d['planner']} {d['scene']}: {d['inspected_voxels']}/{d['inspectabl
       f"max iteration {d['compute_s_max_iteration']} s, {d['sim_time_s']} s simulated in {d['wall_time_s']} s")
 PY
 }
+# A copy of the configuration in SRC_DIR, in DIR, with `KEY = VALUE` in its [sitl] section (in
+# place of the key's own line, if it has one). Usage: sitl_config_with SRC_DIR DIR KEY VALUE
+sitl_config_with() {
+  mkdir -p "$2"
+  cp "$1/schedule.toml" "$2/"
+  sed "/^$3 = /d; s/^\[sitl\]$/[sitl]\n$3 = $4/" "$1/sitl.toml" > "$2/sitl.toml"
+  grep -q "^$3 = $4$" "$2/sitl.toml" || fail "no $3 in $2/sitl.toml"
+}
 json_field() { python3 -c "import json,sys; d=json.loads(open(sys.argv[1]).read().strip().splitlines()[-1]); print(d[sys.argv[2]])" "$1" "$2"; }
 case "$case_" in
   lap)
@@ -161,10 +169,7 @@ PY
     src_config=${4:?hour needs the source config directory}
     block_stl "$work/block.stl"
     for v in 0 3590; do
-      mkdir -p "$work/c$v"
-      cp "$src_config/schedule.toml" "$work/c$v/"
-      sed "/^lidar_clock_start_s = /d; s/^\[sitl\]$/[sitl]\nlidar_clock_start_s = $v/" "$src_config/sitl.toml" > "$work/c$v/sitl.toml"
-      grep -q "^lidar_clock_start_s = $v$" "$work/c$v/sitl.toml" || fail "no lidar_clock_start_s in sitl.toml"
+      sitl_config_with "$src_config" "$work/c$v" lidar_clock_start_s $v
       "$sitl" --scene "$work/block.stl" --config "$work/c$v/sitl.toml" --no-oracle --images none \
               --max-sim-s 120 --out "$work/r$v" --json > "$work/r$v.txt" 2> "$work/r$v.err"
       [ -s "$work/r$v/result.json" ] || fail "clock $v: no result.json: $(tail -3 $work/r$v.err)"
@@ -189,10 +194,7 @@ PY
     # sensor's spacing (754 a second in strongest-return mode), so N = 1 and N = 3 send 3:1.
     src_config=${4:?stride needs the source config directory}
     for n in 1 3; do
-      mkdir -p "$work/c$n"
-      cp "$src_config/schedule.toml" "$work/c$n/"
-      sed "s/^lidar_revolution_stride = .*/lidar_revolution_stride = $n/" "$src_config/sitl.toml" > "$work/c$n/sitl.toml"
-      grep -q "^lidar_revolution_stride = $n$" "$work/c$n/sitl.toml" || fail "no lidar_revolution_stride in sitl.toml"
+      sitl_config_with "$src_config" "$work/c$n" lidar_revolution_stride $n
       "$sitl" --scene arch_bridge --planner lap --config "$work/c$n/sitl.toml" --no-oracle --images none \
               --max-sim-s 12 --out "$work/r$n" --json > "$work/r$n.txt" 2> "$work/r$n.err"
       [ -s "$work/r$n/result.json" ] || fail "stride $n: no result.json: $(tail -3 $work/r$n.err)"
