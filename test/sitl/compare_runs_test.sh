@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # tools/sitl/compare_runs.py on two hand-made run folders: the equal-time, equal-distance and
-# equal-coverage figures it must find, and the refusals (missing folder, malformed row, different
-# scenes).
+# equal-coverage figures it must find, the mean over pairs (--pairs), and the refusals (missing
+# folder, malformed row, different scenes, an odd number of folders with --pairs).
 set -u
 script=$1
 work=$2
@@ -33,6 +33,18 @@ PY
 text=$(python3 "$script" "$work/a" "$work/b") || fail "text exit $?"
 grep -q "equal distance, 100 m" <<<"$text" || fail "text table"
 grep -q "gatsbi flew 0.33 x the distance sip flew" <<<"$text" || fail "text ratio"
+# Pairs: (a, b) and (b, a) give 1/3 and 3; the mean, minimum and maximum over them.
+out=$(python3 "$script" --pairs "$work/a" "$work/b" "$work/b" "$work/a" --json) || fail "pairs exit $?"
+python3 - "$out" <<'PY' || exit 1
+import json, sys
+r = json.loads(sys.argv[1])
+s = r["distance_ratio_at_equal_coverage"]
+if not (len(r["pairs"]) == 2 and s["n"] == 2 and abs(s["mean"] - (1 / 3 + 3) / 2) < 1e-12 and abs(s["min"] - 1 / 3) < 1e-12 and abs(s["max"] - 3) < 1e-12):
+    print("FAIL: pairs", r); sys.exit(1)
+PY
+text=$(python3 "$script" --pairs "$work/a" "$work/b" "$work/b" "$work/a") || fail "pairs text exit $?"
+grep -q "over 2 pairs: mean 1.67, min 0.33, max 3.00" <<<"$text" || fail "pairs text: $text"
+python3 "$script" --pairs "$work/a" "$work/b" "$work/a" 2>"$work/err"; [ $? -eq 2 ] && grep -q "usage" "$work/err" || fail "odd pairs"
 # Refusals: exit 2 with a reason.
 python3 "$script" "$work/a" "$work/missing" 2>"$work/err"; [ $? -eq 2 ] && grep -q "coverage.csv" "$work/err" || fail "missing folder"
 printf 't_s,distance_m,inspected,inspectable\n0,0,x,50\n' > "$work/bad/coverage.csv"

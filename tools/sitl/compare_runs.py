@@ -2,6 +2,7 @@
 """The paper's equal-time and equal-distance comparison of two SITL run folders.
 
     tools/sitl/compare_runs.py RUN_A RUN_B [--json]
+    tools/sitl/compare_runs.py --pairs RUN_A1 RUN_B1 RUN_A2 RUN_B2 ... [--json]
 
 Each RUN is a gatsbi-sitl --out folder (coverage.csv: t_s,distance_m,inspected,inspectable, and
 result.json for the planner's name), typically gatsbi and sip on the same scene. Equal time: both
@@ -10,6 +11,10 @@ flown the distance the shorter-flying one flew in all (the first coverage row at
 Equal coverage: the distance and time each run took to inspect as many voxels as the one that
 inspected fewer got in all (the first row at or past it), and the ratio of the two distances, the
 first run's over the second's: against the oracle, the figure the distance target is set on.
+With --pairs, each (A, B) pair is compared the same way (planner seeds against one oracle run, or
+scene seeds each against its own), and the equal-coverage ratio's mean, minimum and maximum over
+the pairs are given too: a single run's ratio moves by 10-20 % with a millimetre's difference early
+in its flight, so a target is judged on the mean over seeds.
 Exit 2 with a reason for a missing or malformed folder, or runs of different scenes.
 """
 import csv
@@ -96,16 +101,40 @@ def compare(a, b):
     return res
 
 
+def compare_pairs(folders):
+    pairs = [compare(load(a), load(b)) for a, b in zip(folders[0::2], folders[1::2])]
+    ratios = [p["distance_ratio_at_equal_coverage"] for p in pairs if p["distance_ratio_at_equal_coverage"] is not None]
+    summary = {"n": len(ratios), "mean": sum(ratios) / len(ratios) if ratios else None,
+               "min": min(ratios) if ratios else None, "max": max(ratios) if ratios else None}
+    return {"pairs": pairs, "distance_ratio_at_equal_coverage": summary}
+
+
 def main(argv):
-    args = [x for x in argv if x != "--json"]
-    if len(args) != 2 or any(x.startswith("-") for x in args):
-        print("usage: compare_runs.py RUN_A RUN_B [--json]", file=sys.stderr)
+    usage = "usage: compare_runs.py RUN_A RUN_B [--json] | --pairs RUN_A1 RUN_B1 [RUN_A2 RUN_B2 ...] [--json]"
+    pairs_mode = "--pairs" in argv
+    args = [x for x in argv if x not in ("--json", "--pairs")]
+    if any(x.startswith("-") for x in args) or (len(args) != 2 if not pairs_mode else (len(args) < 2 or len(args) % 2 != 0)):
+        print(usage, file=sys.stderr)
         return 2
     try:
-        res = compare(load(args[0]), load(args[1]))
+        res = compare_pairs(args) if pairs_mode else compare(load(args[0]), load(args[1]))
     except RunError as e:
         print(f"compare_runs: {e}", file=sys.stderr)
         return 2
+    if pairs_mode:
+        if "--json" in argv:
+            print(json.dumps(res))
+            return 0
+        for p in res["pairs"]:
+            a, b = p["runs"]
+            ratio = p["distance_ratio_at_equal_coverage"]
+            print(f"{a['folder']} against {b['folder']}: {p['equal_coverage_voxels']} voxels, "
+                  f"{a['at_equal_coverage']['distance_m']:.0f} m against {b['at_equal_coverage']['distance_m']:.0f} m"
+                  + (f", {ratio:.2f} x" if ratio is not None else ""))
+        s = res["distance_ratio_at_equal_coverage"]
+        if s["n"]:
+            print(f"distance ratio at equal coverage over {s['n']} pairs: mean {s['mean']:.2f}, min {s['min']:.2f}, max {s['max']:.2f}")
+        return 0
     if "--json" in argv:
         print(json.dumps(res))
         return 0
