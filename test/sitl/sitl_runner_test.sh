@@ -180,7 +180,7 @@ w = sys.argv[1]
 r0, r1 = (json.load(open(f"{w}/r{v}/result.json")) for v in (0, 3590))
 assert (r0["lidar_clock_start_s"], r1["lidar_clock_start_s"]) == (0, 3590), "result.json does not say the clock"
 assert r1["sim_time_s"] > 20, "the run ended before the hour"
-for k in ["map_infrastructure_voxels", "inspected_voxels", "captures", "flight_distance_m"]:
+for k in ["map_infrastructure_voxels", "inspected_voxels", "captures", "flight_distance_m", "sensor_pose_samples"]:
     assert r0[k] == r1[k], f"{k}: {r0[k]} without the wrap, {r1[k]} across it"
 assert r1["sensor_attitude_error_p99_deg"] < 0.25 and r1["sensor_position_error_max_m"] < 0.1, (
     r1["sensor_attitude_error_p99_deg"], r1["sensor_position_error_max_m"])

@@ -644,7 +644,9 @@ int main(int argc, char** argv) {
     if (t % 100'000 == 0 && t > 0) {
       const double ts = static_cast<double>(t) - 0.5 * static_cast<double>(frame_us);
       vlp16::RigidTransform est;
-      const double sensor_us = std::fmod(ts + static_cast<double>(lidar_config.hour_offset_us), sitl::LabelSideChannel::kHourUs);
+      // On the scans' scale, which the flight side's pose history keeps: µs past the hour the
+      // stream began in, going on past the top of the hour (not the packets' wrapped stamps).
+      const double sensor_us = ts + static_cast<double>(lidar_config.hour_offset_us);
       if (topo.poseHistory().sensorPoseAt(sensor_us, est)) {
         const sitl::SensorPose tru = traj.poseAt(ts);
         Eigen::Matrix3d r;
@@ -870,6 +872,7 @@ int main(int argc, char** argv) {
     << ", \"map_share_mib\": " << params.exec.map_share_mib
     << ", \"map_memory_peak_mib\": " << num(static_cast<double>(topo.semanticMap().memory().peakBytes()) / (1 << 20), 1)
     << ", \"sensor_position_error_max_m\": " << num(pose_error.position_max_m, 4)
+    << ", \"sensor_pose_samples\": " << pose_error.attitude_deg.size()
     << ", \"sensor_attitude_error_mean_deg\": " << num(pose_error.attitudeMeanDeg(), 4)
     << ", \"sensor_attitude_error_p99_deg\": " << num(pose_error.attitudeQuantileDeg(0.99), 4)
     << ", \"sensor_attitude_error_max_deg\": " << num(pose_error.attitudeQuantileDeg(1.0), 4)
