@@ -50,7 +50,6 @@ constexpr std::int32_t kFrontierPlansPerStep = 4;
 // Quarter turns in place before a frontier search counts as having found nothing.
 constexpr std::int32_t kLookTurns = 4;
 
-
 // Leg plan failures that say nothing against the goal: the start is blocked or boxed in.
 bool startSideFailure(motion::PlanStatus s) {
   return motion::noPathFound(s) || s == motion::PlanStatus::kStartInCollision || s == motion::PlanStatus::kStartOutsideBounds ||

@@ -121,10 +121,10 @@ def main(argv):
     except RunError as e:
         print(f"compare_runs: {e}", file=sys.stderr)
         return 2
+    if "--json" in argv:
+        print(json.dumps(res))
+        return 0
     if pairs_mode:
-        if "--json" in argv:
-            print(json.dumps(res))
-            return 0
         for p in res["pairs"]:
             a, b = p["runs"]
             ratio = p["distance_ratio_at_equal_coverage"]
@@ -134,9 +134,6 @@ def main(argv):
         s = res["distance_ratio_at_equal_coverage"]
         if s["n"]:
             print(f"distance ratio at equal coverage over {s['n']} pairs: mean {s['mean']:.2f}, min {s['min']:.2f}, max {s['max']:.2f}")
-        return 0
-    if "--json" in argv:
-        print(json.dumps(res))
         return 0
     n = res["inspectable"]
     pct = lambda v: f"{v} ({100.0 * v / n:.1f} %)" if n else str(v)

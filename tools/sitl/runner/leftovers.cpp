@@ -16,7 +16,7 @@ enum Stage : int { kFaceNotFree = 0, kWitnessOccupied, kWitnessUnknown, kSightBl
 
 // What the onboard map says of a position the generator could offer for a face: known free with
 // the clearance (and kept reach_clearance_m from where a mapped surface may run on, as the
-// generator's isKnownFree does), the face centre in sight. Null: not asked (the truth alone).
+// generator's isKnownFree does), the face centre in sight.
 struct OnboardCheck {
   const map::SemanticMap& map;
   double clearance_m;
@@ -32,12 +32,20 @@ bool inspectsFrom(const VoxelGrid& truth, const VoxelFace& f, const Vec3& c, con
   return d > 0 && faceInspectedBy(truth, f, p, (c - p) / d, view) && truth.positionFree(p, clearance_m);
 }
 
-// Some position the viewpoint generator can offer (a voxel centre, or with half_lattice a point of
-// the half-voxel lattice, its fallback) within the band of face f passes the rule in the truth,
-// camera aimed at the face centre, with the clearance (and, when `onboard` is given, the onboard
-// map accepts it too).
-bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, bool half_lattice,
-                    const OnboardCheck* onboard) {
+// How far the positions the viewpoint generator can offer for face f get: kMapOk when one passes
+// the rule in the truth (camera aimed at the face centre, with the clearance) and the onboard map
+// accepts it, kMapRefused when some pass in the truth but the map refuses each, kGridOnlyOff when
+// none passes in the truth. `best` carries the furthest from earlier position sets.
+int offeredStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& c, const Vec3& p, const ViewParams& view, double clearance_m,
+                 const OnboardCheck& onboard, int best) {
+  if (best == kMapOk || !inspectsFrom(truth, f, c, p, view, clearance_m)) return best;
+  return onboard.accepts(truth, f, p) ? kMapOk : kMapRefused;
+}
+
+// The voxel centres (or with half_lattice the points of the half-voxel lattice, its fallback)
+// within the band of face f.
+int latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, bool half_lattice,
+                   const OnboardCheck& onboard, int best) {
   const double r = truth.resolution_m();
   const int div = half_lattice ? 2 : 1;
   const double h = r / div;
@@ -50,22 +58,22 @@ bool latticeWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams
         const Vec3 p = base + h * Vec3(di, dj, dk);
         const double d = (p - c).norm();
         if (d < view.min_m || d > view.max_m) continue;  // cheap first
-        if (inspectsFrom(truth, f, c, p, view, clearance_m) && (onboard == nullptr || onboard->accepts(truth, f, p))) return true;
+        best = offeredStage(truth, f, c, p, view, clearance_m, onboard, best);
+        if (best == kMapOk) return best;
       }
-  return false;
+  return best;
 }
 
 // With the polar fallback, the generator's own polar samples of face f (its planning view and
-// capture tolerance) are offered too: one of them passes the rule in the truth, with the clearance.
-bool polarWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, const PolarSampling& polar,
-                  const OnboardCheck* onboard) {
+// capture tolerance) are offered too.
+int polarWitness(const VoxelGrid& truth, const VoxelFace& f, const ViewParams& view, double clearance_m, const PolarSampling& polar,
+                 const OnboardCheck& onboard, int best) {
   const inspect::FaceRef ref{toMap(f.voxel), static_cast<map::Face>(static_cast<int>(f.dir))};
   const Vec3 c = truth.faceCentre(f);
-  bool found = false;
   inspect::forEachPolarSample(ref, polar.plan_view, polar.margin_position_m, truth.resolution_m(), [&](std::uint32_t, const Eigen::Vector3d& p) {
-    found = found || (inspectsFrom(truth, f, c, p, view, clearance_m) && (onboard == nullptr || onboard->accepts(truth, f, p)));
+    best = offeredStage(truth, f, c, p, view, clearance_m, onboard, best);
   });
-  return found;
+  return best;
 }
 
 int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, const map::SemanticMap& onboard,
@@ -82,13 +90,9 @@ int faceStage(const VoxelGrid& truth, const VoxelFace& f, const Vec3& witness, c
   if (occupied > 0) return kWitnessOccupied;
   if (unknown > 0) return kWitnessUnknown;
   if (!onboard.lineOfSight(witness, truth.faceCentre(f), toMap(f.voxel))) return kSightBlocked;
-  const auto offered = [&](const OnboardCheck* check) {
-    return latticeWitness(truth, f, view, clearance_m, half_lattice, check) ||
-           (polar != nullptr && polarWitness(truth, f, view, clearance_m, *polar, check));
-  };
-  if (!offered(nullptr)) return kGridOnlyOff;
   const OnboardCheck check{onboard, clearance_m, reach_clearance_m};
-  return offered(&check) ? kMapOk : kMapRefused;
+  const int lattice = latticeWitness(truth, f, view, clearance_m, half_lattice, check, kGridOnlyOff);
+  return polar == nullptr ? lattice : polarWitness(truth, f, view, clearance_m, *polar, check, lattice);
 }
 
 }  // namespace
