@@ -49,6 +49,10 @@ constexpr std::int32_t kFrontierPatience = 15;
 constexpr std::int32_t kFrontierPlansPerStep = 4;
 // Quarter turns in place before a frontier search counts as having found nothing.
 constexpr std::int32_t kLookTurns = 4;
+// Leg plans in a row with the start in collision after which the mission's end is called stuck.
+constexpr std::int32_t kStuckStartFailures = 8;
+// The climb is done (breadcrumbs begin) within this much of the take-off altitude.
+constexpr double kClimbDoneToleranceM = 0.5;
 
 // Leg plan failures that say nothing against the goal: the start is blocked or boxed in.
 bool startSideFailure(motion::PlanStatus s) {
@@ -228,6 +232,12 @@ void InspectionPlanner::observeVehicle(const VehicleView& v) {
   if (mission_start_s_ < 0) mission_start_s_ = v.t_s;
   flown_.add(v.position_enu_m);
   if (!v.position_enu_m.allFinite()) return;
+  // The track a retreat walks back starts where the climb ends: the take-off column leads down to
+  // the ground. (A retreat 0.5 s into the mission, from a start the LiDAR on its side had not yet
+  // seen all round, walked the climb's crumbs and set the vehicle down on box_girder_bridge; every
+  // leg from there started in collision with the ground, and the mission ended with 0 voxels.)
+  if (!climbed_ && v.position_enu_m.z() < v.takeoff_enu_m.z() - kClimbDoneToleranceM) return;
+  climbed_ = true;
   const std::size_t cap = breadcrumbs_.size();
   const std::size_t last = (crumb_head_ + cap - 1) % cap;
   if (crumb_count_ == 0 || (breadcrumbs_[last] - v.position_enu_m).squaredNorm() >= 1.0) {
@@ -722,10 +732,12 @@ bool InspectionPlanner::planLegTo(const Eigen::Vector3d& goal, exec::Budget& bud
       }
       if (pending_leg_.point_count < 2) pending_leg_.push(goal);
       stuck_count_ = 0;
+      start_blocked_in_row_ = 0;
       return true;
     }
   }
   ++counters_.leg_plan_failures;
+  start_blocked_in_row_ = failure == motion::PlanStatus::kStartInCollision ? start_blocked_in_row_ + 1 : 0;
   counters_.last_leg_failure = failure;
   ++counters_.leg_failures_by_status[static_cast<std::size_t>(failure) % kPlanStatusCount];
   return false;
@@ -1100,6 +1112,13 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
     leg_ready_ = true;
     frontier_failures_in_row_ = kFrontierPatience - 2;  // after the turn: two more searches
     stage_ = Stage::kIdle;
+    return;
+  }
+  // Every stop blacklisted because no leg could leave where the vehicle is says nothing about the
+  // structure: the mission did not end, it got stuck (a start the map calls occupied or unknown
+  // all round, such as the ground after a bad descent).
+  if (start_blocked_in_row_ >= kStuckStartFailures) {
+    finish("stuck: every leg from here starts in collision (occupied, unknown or too close)");
     return;
   }
   finish(any_infrastructure ? "no uninspected voxel with a viewpoint and no frontier left"

@@ -370,6 +370,7 @@ class InspectionPlanner final : public LegSource {
   std::string finish_reason_;
   PlannerCounters counters_;
   std::int32_t frontier_failures_in_row_ = 0;
+  std::int32_t start_blocked_in_row_ = 0;        // leg plans in a row whose start was in collision (a leg planned resets it)
   std::int32_t look_turns_ = 0;                  // quarter turns made round look_origin_
   Eigen::Vector3d look_origin_ = Eigen::Vector3d::Constant(1e9);
   double retry_at_s_ = 0.0;
@@ -385,6 +386,7 @@ class InspectionPlanner final : public LegSource {
   std::size_t miss_n_ = 0;                       // stops that failed once for lack of budget
   std::vector<Eigen::Vector3d> breadcrumbs_;     // ring: positions flown, >= 1 m apart
   std::size_t crumb_head_ = 0, crumb_count_ = 0;
+  bool climbed_ = false;                         // within kClimbDoneToleranceM of the take-off altitude once: crumbs from then on
   std::int32_t stuck_count_ = 0;
   std::int32_t home_retreats_ = 0;
   Eigen::Vector3d stuck_origin_ = Eigen::Vector3d::Constant(1e9);

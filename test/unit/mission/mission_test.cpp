@@ -213,7 +213,9 @@ PlannerSettings wallSceneSettings() {
 // evaluation plans with its own budget): as if the vehicle sat in a pocket the sampler cannot
 // leave. After stuck_failures of them it flies back along its own track.
 struct RetreatRig {
-  explicit RetreatRig(void (*tweak)(PlannerSettings&) = nullptr) : m(inspect::test::mapWallScene(1.0)), s(wallSceneSettings()) {
+  // from_ground: it arms at home and climbs to the take-off altitude, observed all the way.
+  explicit RetreatRig(void (*tweak)(PlannerSettings&) = nullptr, bool from_ground = false)
+      : m(inspect::test::mapWallScene(1.0)), s(wallSceneSettings()) {
     s.gtsp_work_units = 200'000;
     s.legs.rrt.try_direct = false;
     s.leg_work_units = 1;
@@ -226,9 +228,10 @@ struct RetreatRig {
     p = std::make_unique<InspectionPlanner>(s, *m);
     v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
     v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
-    v.position_enu_m = v.takeoff_enu_m;
+    v.position_enu_m = from_ground ? v.home_enu_m : v.takeoff_enu_m;
     p->observe(v);
     flown.push_back(v.position_enu_m);
+    if (from_ground) fly(v.takeoff_enu_m);
   }
   void fly(const Eigen::Vector3d& to) {
     const Eigen::Vector3d from = v.position_enu_m;
@@ -318,6 +321,27 @@ TEST(InspectionPlanner, CountsTheLazyEvaluationsFirstLegsWithNoPathApart) {
   EXPECT_NE(std::string_view(text, n).find(want), std::string_view::npos) << std::string_view(text, n);
 }
 
+TEST(InspectionPlanner, NeverBacksOutDownTheTakeOffClimb) {
+  // Stuck where the climb ended (no leg is flown): the only track behind it is the take-off
+  // column, down to the ground, and a retreat along it would set the vehicle down beside the
+  // structure. No crumb is kept below the take-off altitude, so there is nowhere to back out to.
+  RetreatRig r(nullptr, /*from_ground=*/true);
+  Leg leg;
+  std::uint64_t failures = 0;
+  for (int frame = 0; frame < 5'000 && failures < 12; ++frame) {
+    r.v.t_s += 0.01;
+    exec::Budget b = exec::Budget::work(2'000'000);
+    r.p->step(b);
+    failures = r.p->counters().leg_plan_failures;
+    if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
+    for (std::int32_t i = 0; i < leg.point_count; ++i) {
+      ASSERT_GE(leg.points_enu_m[i].z(), r.v.takeoff_enu_m.z() - 0.5) << "leg point " << i << " is down the climb";
+    }
+  }
+  ASSERT_GE(failures, 12u) << "legs keep failing from the take-off point (stuck_failures is 3)";
+  EXPECT_EQ(r.p->counters().retreats, 0u);
+}
+
 TEST(InspectionPlanner, BacksOutNoFurtherThanFourRetreatsAlongATrackThatFoldsBack) {
   // To and fro along x = 3.5 between y = -2.5 and 2.5, then to where the planner gets stuck
   // (3.5, -0.5, 3.5): no crumb of the last 40 m is retreat_m (4 m) away, so walking the track
@@ -353,6 +377,36 @@ void flyUntil(RetreatRig& r, Done done) {
     if (r.p->nextLeg(r.v, leg) != LegRequest::kLeg) continue;
     for (std::int32_t i = 1; i < leg.point_count; ++i) r.fly(leg.points_enu_m[i]);
   }
+}
+
+TEST(InspectionPlanner, SaysItIsStuckWhenNoLegCanLeaveWhereItIs) {
+  // The vehicle sits on the room's floor, as if set down there: every leg starts in collision
+  // (the ground's voxels, 1 m high) and no escape is free within 1.5 m. Its stops all go and
+  // it turns round where it is; then the mission ends, and it says it is stuck, not that nothing
+  // was left to inspect.
+  const auto m = inspect::test::mapWallScene(1.0);
+  PlannerSettings s = wallSceneSettings();
+  s.gtsp_work_units = 200'000;
+  InspectionPlanner p(s, *m);
+  VehicleView v;
+  v.home_enu_m = Eigen::Vector3d(0.0, 0.0, 0.0);
+  v.takeoff_enu_m = Eigen::Vector3d(0.0, 0.0, 3.0);
+  v.position_enu_m = Eigen::Vector3d(0.0, 0.0, 0.02);
+  Leg leg;
+  LegRequest req = LegRequest::kWait;
+  for (int frame = 0; frame < 20'000 && req != LegRequest::kFinished; ++frame) {
+    v.t_s += 0.01;
+    p.observe(v);
+    exec::Budget b = exec::Budget::work(2'000'000);
+    p.step(b);
+    req = p.nextLeg(v, leg);
+    if (req == LegRequest::kLeg) v.yaw_enu_rad = leg.stop.yaw_enu_rad;  // a turn where it is: nothing else leaves
+  }
+  ASSERT_EQ(req, LegRequest::kFinished);
+  const PlannerCounters& c = p.counters();
+  EXPECT_GE(c.leg_failures_by_status[static_cast<std::size_t>(motion::PlanStatus::kStartInCollision)], 8u);
+  EXPECT_EQ(c.look_turns, 4u);
+  EXPECT_EQ(p.finishReason().substr(0, 6), "stuck:") << p.finishReason();
 }
 
 TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {
