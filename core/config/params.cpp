@@ -187,6 +187,10 @@ constexpr std::array kSchema{
              "Most such voxels given observation stops per iteration, nearest the vehicle first."),
     floatParam(GATSBI_PARAM(planner, observe_max_elevation_deg), "deg", 10.0, 0.0, 80.0,
                "Steepest ray from an observation stop to its target (keep inside the LiDAR's vertical field)."),
+    floatParam(GATSBI_PARAM(planner, pose_margin_m), "m", 0.02, 0.0, 1.0,
+               "Viewpoints keep the distance band this much inside its ends, for the pose estimate's position error against the truth (with the capture tolerance on top). Set it from your localisation's error."),
+    floatParam(GATSBI_PARAM(planner, pose_margin_deg), "deg", 0.5, 0.0, 10.0,
+               "Viewpoints keep the viewing cone and the camera's field this much inside their edges, for the pose estimate's attitude error (the FOV's with the capture yaw tolerance on top)."),
     // [vehicle]
     floatParam(GATSBI_PARAM(vehicle, radius_m), "m", 0.6, 0.05, 5.0,
                "Radius of a sphere that encloses the airframe with its propellers."),

@@ -145,6 +145,8 @@ struct Params {
     std::uint32_t observe_per_voxel = 0;
     std::uint32_t observe_max_voxels = 0;
     double observe_max_elevation_deg = 0.0;
+    double pose_margin_m = 0.0;    // the band's ends, for the pose estimate's position error
+    double pose_margin_deg = 0.0;  // the cone's and the FOV's edges, for its attitude error
     bool operator==(const Planner&) const = default;
   } planner;
 

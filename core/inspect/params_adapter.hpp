@@ -35,6 +35,9 @@ inline CandidateConfig candidateConfigFromParams(const config::Params& p) {
   c.max_per_face = static_cast<std::int32_t>(p.planner.max_viewpoints_per_face);
   c.half_voxel_fallback = p.planner.half_voxel_viewpoints;
   c.polar_fallback = p.planner.polar_viewpoints;
+  c.margin_distance_m = p.planner.pose_margin_m;
+  c.margin_cone_rad = degToRad(p.planner.pose_margin_deg);
+  c.margin_fov_rad = degToRad(p.planner.pose_margin_deg);
   return c;
 }
 

@@ -113,7 +113,12 @@ TEST(InspectCamera, ModelsFromTheConfiguration) {
   EXPECT_DOUBLE_EQ(view.min_m, p.view.min_m);
   EXPECT_DOUBLE_EQ(view.max_m, p.view.max_m);
   EXPECT_DOUBLE_EQ(view.half_fov_rad, degToRad(p.view.half_fov_deg));
+  p.planner.pose_margin_m = 0.03;
+  p.planner.pose_margin_deg = 0.7;
   const CandidateConfig cc = candidateConfigFromParams(p);
+  EXPECT_DOUBLE_EQ(cc.margin_distance_m, 0.03);
+  EXPECT_DOUBLE_EQ(cc.margin_cone_rad, degToRad(0.7));
+  EXPECT_DOUBLE_EQ(cc.margin_fov_rad, degToRad(0.7));
   EXPECT_DOUBLE_EQ(cc.clearance_m, p.vehicle.radius_m + p.vehicle.safety_margin_m);
   EXPECT_DOUBLE_EQ(cc.reach_clearance_m, p.vehicle.radius_m + p.vehicle.reach_margin_m);
   EXPECT_EQ(cc.max_per_face, static_cast<std::int32_t>(p.planner.max_viewpoints_per_face));
