@@ -205,11 +205,12 @@ int fly(const std::string& config_path, double duration_s) {
     const auto& m = topo.mission();
     const auto& mc = m.counters();
     std::printf("mission: phase %.*s, waypoints reached %llu, legs %llu (completed %llu, timed out %llu, blocked %llu), "
-                "captures %llu\n",
+                "captures %llu, touchdowns %llu\n",
                 static_cast<int>(firmware::toString(m.phase()).size()), firmware::toString(m.phase()).data(),
                 static_cast<unsigned long long>(mc.waypoints_reached), static_cast<unsigned long long>(mc.legs),
                 static_cast<unsigned long long>(mc.legs_completed), static_cast<unsigned long long>(mc.leg_timeouts),
-                static_cast<unsigned long long>(mc.legs_blocked), static_cast<unsigned long long>(mc.captures));
+                static_cast<unsigned long long>(mc.legs_blocked), static_cast<unsigned long long>(mc.captures),
+                static_cast<unsigned long long>(mc.touchdowns));
   }
   const exec::ArenaStats a = exec::globalArenaStats();
   std::printf("arena: peak %.1f MiB of %.1f MiB, %llu refused\n", static_cast<double>(a.peak_bytes) / (1 << 20),

@@ -32,6 +32,9 @@ bool active(MissionPhase p) { return p >= MissionPhase::kGuided && p <= MissionP
 constexpr exec::TimeUs kLinkLostGiveUpUs = 60'000'000;
 // A leg that takes this much longer than its trajectory is given up.
 constexpr exec::TimeUs kLegSlackUs = 20'000'000;
+// On the ground this long in a flight phase (EXTENDED_SYS_STATE) is a touchdown: longer than the
+// heartbeat period, so that a disarm in the air (on_ground at once) shows as the disarm it is.
+constexpr exec::TimeUs kTouchdownConfirmUs = 1'500'000;
 
 double wrapAngle(double a) {
   while (a > 3.14159265358979323846) a -= 2 * 3.14159265358979323846;
@@ -162,6 +165,39 @@ void WaypointMission::step(exec::TimeUs now_us) {
   bool failed = false;
   // The leg source sees the climb too (the space the vehicle flies through is free).
   if (legMode() && phase_ >= MissionPhase::kTakeoff && phase_ <= MissionPhase::kOffboard) config_.legs->observe(view(now_us));
+  // Disarmed while the mission flies (a landing the autopilot detected, its failsafe, the
+  // operator): nothing asked for from here will fly, so the mission ends, and says so.
+  if (!v.armed && phase_ >= MissionPhase::kTakeoff && phase_ <= MissionPhase::kLinkHold && phase_ != MissionPhase::kLinkLost) {
+    abort(now_us, "the vehicle disarmed in flight (the autopilot, its failsafe or the operator)");
+    return;
+  }
+  // On the ground in the middle of the flight (a leg or a setpoint that led down, a fall): an
+  // unplanned touchdown. Flying on would take off again from wherever it is; it lands there and
+  // the mission ends aborted once disarmed. It must last kTouchdownConfirmUs: a disarmed
+  // autopilot says on_ground at once, and its heartbeat (the armed flag) may come up to a second
+  // later; that case is the disarm above.
+  if (v.landed_state == mavlink::mav::kLandedStateInAir) seen_in_air_ = true;
+  const bool flying = phase_ == MissionPhase::kFly || phase_ == MissionPhase::kHold || phase_ == MissionPhase::kSettle;
+  if (!flying || !seen_in_air_ || v.landed_state != mavlink::mav::kLandedStateOnGround) {
+    on_ground_since_us_ = -1;
+  } else if (on_ground_since_us_ < 0) {
+    on_ground_since_us_ = now_us;
+  }
+  if (on_ground_since_us_ >= 0 && now_us - on_ground_since_us_ >= kTouchdownConfirmUs) {
+    on_ground_since_us_ = -1;
+    ++counters_.touchdowns;
+    touched_down_ = true;
+    char text[160];
+    std::snprintf(text, sizeof text, "mission: the vehicle touched down at (%.2f, %.2f, %.2f) ENU in phase %.*s: landing there",
+                  v.pos_enu_m.x, v.pos_enu_m.y, v.pos_enu_m.z, static_cast<int>(toString(phase_).size()), toString(phase_).data());
+    note(now_us, log::Severity::kError, text);
+    if (legMode() && leg_active_) config_.legs->onLegAborted(view(now_us));
+    leg_active_ = false;
+    holdAt(v.pos_enu_m);
+    land_here_ = true;
+    enter(MissionPhase::kReturn, now_us);
+    return;
+  }
   switch (phase_) {
     case MissionPhase::kIdle:
     case MissionPhase::kDone:
@@ -313,6 +349,10 @@ void WaypointMission::step(exec::TimeUs now_us) {
     }
     case MissionPhase::kLanding:
       if (v.mode == FlightMode::kRtl || v.mode == FlightMode::kLand) link_.setStreaming(false);
+      if (!v.armed && touched_down_) {
+        abort(now_us, "landed and disarmed after an unplanned touchdown");
+        return;
+      }
       if (!v.armed) {
         link_.setStreaming(false);
         note(now_us, log::Severity::kInfo, "mission: complete, landed and disarmed");

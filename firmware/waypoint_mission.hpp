@@ -19,6 +19,11 @@
 // autopilot's own offboard-loss failsafe holds or returns). If the link comes back, the executive
 // holds where the vehicle is for mission.link_loss_hold_s and then returns home (RTL); it does
 // not resume the inspection on its own. A link that stays lost for 60 s ends the mission (aborted).
+// Disarmed from take-off to the way home (the autopilot's landing detector or failsafe, the
+// operator): the mission ends aborted at once. On the ground for 1.5 s in the middle of the flight
+// (the autopilot's EXTENDED_SYS_STATE after it had said in_air): a touchdown (`touchdowns`); the
+// leg is aborted, LAND is asked for where it is, and once disarmed the mission ends aborted, not
+// done: flying on would take off again from wherever it came down.
 //
 // PX4:       arm → NAV_TAKEOFF → climb (setpoints already streaming, holding the take-off point)
 //            → OFFBOARD once the link says the stream has run ≥ 1 s → waypoints → RTL / LAND.
@@ -93,6 +98,7 @@ struct MissionCounters {
   std::uint64_t captures = 0;        // camera triggers
   std::uint64_t plan_waits = 0;      // steps spent holding for the planner
   std::uint64_t link_losses = 0;
+  std::uint64_t touchdowns = 0;      // on the ground in the middle of the flight (then it lands there)
 };
 
 class WaypointMission {
@@ -153,6 +159,9 @@ class WaypointMission {
   MissionPhase lost_in_ = MissionPhase::kIdle;
   std::int32_t capture_index_ = 0;
   bool land_here_ = false;
+  bool seen_in_air_ = false;   // the autopilot has said in_air (EXTENDED_SYS_STATE) since the take-off
+  bool touched_down_ = false;  // on the ground mid-flight: landing there, then aborted
+  exec::TimeUs on_ground_since_us_ = -1;  // on_ground in a flight phase since (-1: not)
   MissionCounters counters_{};
 };
 

@@ -16,7 +16,7 @@ namespace mav = gatsbi::mavlink;
 // it (when `block`); after that (or after the leg) nothing is left.
 class StraightLegSource final : public mission::LegSource {
  public:
-  explicit StraightLegSource(bool block) : block_(block) {}
+  explicit StraightLegSource(bool block, Eigen::Vector3d along_m = Eigen::Vector3d(20.0, 0.0, 0.0)) : block_(block), along_m_(along_m) {}
   void observe(const mission::VehicleView& v) override { here_ = v.position_enu_m; }
   mission::LegRequest nextLeg(const mission::VehicleView& v, mission::Leg& out) override {
     if (handed_) return mission::LegRequest::kFinished;
@@ -24,7 +24,7 @@ class StraightLegSource final : public mission::LegSource {
     start_ = v.position_enu_m;
     out.point_count = 0;
     out.push(start_);
-    out.push(start_ + Eigen::Vector3d(20.0, 0.0, 0.0));
+    out.push(start_ + along_m_);
     out.stop = mission::Stop{};
     out.stop.position_enu_m = out.points_enu_m[1];
     out.stop.capture = false;
@@ -42,6 +42,7 @@ class StraightLegSource final : public mission::LegSource {
 
  private:
   bool block_;
+  Eigen::Vector3d along_m_;
   bool handed_ = false;
 };
 
@@ -93,6 +94,78 @@ TEST(MissionExecutive, StopsWhereItIsWhenTheSourceFindsTheLegBlocked) {
   EXPECT_EQ(clear.aborts, 0);
   EXPECT_EQ(clear.legs_blocked, 0u);
   EXPECT_GT(clear.furthest_along_m, 19.5);
+}
+
+// Steps the emulator, the link and the mission (as flyTheLeg) until the mission ends or 120 s
+// pass; `each(now, ap, link)` runs every step.
+template <class Each>
+firmware::MissionPhase flyUntilEnd(StraightLegSource& source, firmware::WaypointMission*& out, Each each,
+                                   std::uint64_t* touchdowns = nullptr, bool* armed = nullptr, Px4Mode* mode = nullptr) {
+  sim::PipeByteStreamPair pipe(16384);
+  AutopilotConfig ac;
+  AutopilotEmulator ap(pipe.a(), ac);
+  mav::LinkConfig lc;
+  mav::AutopilotLink link(lc, pipe.b());
+  firmware::MissionConfig mc;
+  mc.legs = &source;
+  firmware::WaypointMission mission(mc, link, nullptr, false);
+  out = &mission;
+  exec::TimeUs now = 0;
+  for (int i = 0; i < 100 * 120 && mission.phase() != firmware::MissionPhase::kDone && mission.phase() != firmware::MissionPhase::kAborted;
+       ++i) {
+    now += 10'000;
+    ap.stepTo(now);
+    link.poll(now);
+    if (i % 5 == 0) link.streamSetpoint(now);
+    if (i % 2 == 0) mission.step(now);
+    each(now, ap, link);
+  }
+  if (touchdowns != nullptr) *touchdowns = mission.counters().touchdowns;
+  if (armed != nullptr) *armed = ap.armed();
+  if (mode != nullptr) *mode = ap.mode();
+  out = nullptr;
+  return mission.phase();
+}
+
+TEST(MissionExecutive, LandsWhereItTouchedDownInFlightAndEndsAborted) {
+  // A leg straight down to the ground (as a retreat down the take-off climb once did): the
+  // autopilot follows it and says on_ground. Flying on would take off again from there; the
+  // executive lands instead, tells the source the leg was aborted, and ends aborted, not done.
+  StraightLegSource source(false, Eigen::Vector3d(0.0, 0.0, -10.0));
+  firmware::WaypointMission* m = nullptr;
+  std::uint64_t touchdowns = 0;
+  bool armed = true;
+  Px4Mode mode = Px4Mode::kOffboard;
+  const auto phase = flyUntilEnd(source, m, [](exec::TimeUs, AutopilotEmulator&, mav::AutopilotLink&) {}, &touchdowns, &armed, &mode);
+  EXPECT_EQ(phase, firmware::MissionPhase::kAborted);
+  EXPECT_EQ(touchdowns, 1u);
+  EXPECT_EQ(source.aborts_, 1);
+  EXPECT_FALSE(armed);
+  EXPECT_EQ(mode, Px4Mode::kHold) << "landed (LAND), disarmed, back to hold";
+}
+
+TEST(MissionExecutive, EndsTheMissionWhenTheVehicleIsDisarmedInFlight) {
+  // Forced disarm (MAV_CMD_COMPONENT_ARM_DISARM with 21196) 10 m up the leg: nothing the
+  // executive asks for will fly any more. It ends aborted as soon as the heartbeat says so, before
+  // the fall ends (not as a touchdown).
+  StraightLegSource source(false, Eigen::Vector3d(20.0, 0.0, 20.0));
+  firmware::WaypointMission* m = nullptr;
+  bool sent = false;
+  firmware::MissionPhase at_disarm = firmware::MissionPhase::kIdle;
+  std::uint64_t touchdowns = 0;
+  const auto phase = flyUntilEnd(
+      source, m,
+      [&](exec::TimeUs, AutopilotEmulator& ap, mav::AutopilotLink& link) {
+        if (!sent && source.start_.z() > 0.0 && ap.positionEnu().z() - source.start_.z() >= 10.0) {
+          sent = link.sendCommand(400, {0.0f, 21196.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f}) != mav::kNoTicket;
+        }
+        if (sent && at_disarm == firmware::MissionPhase::kIdle && !ap.armed()) at_disarm = m->phase();
+      },
+      &touchdowns);
+  ASSERT_TRUE(sent);
+  EXPECT_EQ(at_disarm, firmware::MissionPhase::kFly);
+  EXPECT_EQ(phase, firmware::MissionPhase::kAborted);
+  EXPECT_EQ(touchdowns, 0u);
 }
 
 }  // namespace

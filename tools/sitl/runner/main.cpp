@@ -853,6 +853,7 @@ int main(int argc, char** argv) {
   r << ", \"waypoints\": " << params.mission.waypoints.size()
     << ", \"waypoints_reached\": " << topo.mission().counters().waypoints_reached
     << ", \"leg_timeouts\": " << topo.mission().counters().leg_timeouts << ", \"legs_blocked\": " << topo.mission().counters().legs_blocked
+    << ", \"touchdowns\": " << topo.mission().counters().touchdowns
     << ", \"plan_wait_s\": " << num(topo.mission().counters().plan_waits * frame_us * 1e-6, 1)
     << ", \"exposed_faces\": " << counts.exposed_faces << ", \"inspectable_faces\": " << counts.inspectable_faces
     << ", \"map_infrastructure_voxels\": " << (mc.infra_uninspected + mc.infra_inspected)
