@@ -1132,10 +1132,26 @@ void InspectionPlanner::finish(std::string_view reason) {
   map::InfraQuery q;
   q.uninspected_only = true;
   q.require_exposed = false;
+  q.exposure = map::FaceExposure::kNeighbourNotOccupied;  // the inspection rule's exposure
   q.max_voxels = infra_scratch_.capacity();
   map_.infrastructureVoxels(q, infra_scratch_);
+  // Why each is left, as far as the planner knows: no face the rule could inspect (occupied all
+  // round), faces only towards unmapped space (none to look at from mapped free space), given up
+  // after missed pictures, or faces towards mapped free space and still no viewpoint left (none
+  // within the band and cone from known free space, or those offered were refused or unreached).
+  counters_.uninspectable_no_face = counters_.uninspectable_unmapped_face = 0;
+  counters_.uninspectable_given_up = counters_.uninspectable_no_viewpoint = 0;
   for (const auto& v : infra_scratch_) {
-    if (uninspectable_.size() >= uninspectable_.capacity()) break;
+    if (v.exposed_faces == 0) {
+      ++counters_.uninspectable_no_face;
+    } else if (given_up_.contains(inspect::positionKey(v.index))) {
+      ++counters_.uninspectable_given_up;
+    } else {
+      bool free_face = false;
+      for (int f = 0; f < 6 && !free_face; ++f) free_face = (v.exposed_faces >> f & 1u) != 0 && map_.label(map::neighbour(v.index, f)) == map::Label::kFree;
+      ++(free_face ? counters_.uninspectable_no_viewpoint : counters_.uninspectable_unmapped_face);
+    }
+    if (uninspectable_.size() >= uninspectable_.capacity()) continue;
     uninspectable_.push_back(v.index);
   }
   tour_.clear();

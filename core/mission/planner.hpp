@@ -192,6 +192,10 @@ struct PlannerCounters {
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
   std::uint64_t pockets_blacklisted = 0;  // 4x4x4-voxel blocks whose lattice points all went (two stops there with no path)
   std::uint64_t reversed_legs = 0;        // legs found by the search from the goal after the one from the start found none
+  // At the finish, the BN voxels left (uninspectable()) by why: occupied all round; faces only
+  // towards unmapped space; given up after missed pictures; a face towards mapped free space and no
+  // viewpoint left.
+  std::uint64_t uninspectable_no_face = 0, uninspectable_unmapped_face = 0, uninspectable_given_up = 0, uninspectable_no_viewpoint = 0;
   motion::PlanStatus last_leg_failure = motion::PlanStatus::kSolved;  // why the last failed leg plan failed
   std::uint64_t leg_failures_by_status[kPlanStatusCount] = {};  // leg_plan_failures by why (index: PlanStatus)
   motion::LazyOutcome last_lazy = motion::LazyOutcome::kAccepted;

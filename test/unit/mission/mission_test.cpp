@@ -407,6 +407,12 @@ TEST(InspectionPlanner, SaysItIsStuckWhenNoLegCanLeaveWhereItIs) {
   EXPECT_GE(c.leg_failures_by_status[static_cast<std::size_t>(motion::PlanStatus::kStartInCollision)], 8u);
   EXPECT_EQ(c.look_turns, 4u);
   EXPECT_EQ(p.finishReason().substr(0, 6), "stuck:") << p.finishReason();
+  // Every voxel left is counted under one reason; the wall's faces towards the mapped room had
+  // viewpoints, none reachable from the floor: no viewpoint left. None was given up (no picture).
+  EXPECT_EQ(c.uninspectable_no_face + c.uninspectable_unmapped_face + c.uninspectable_given_up + c.uninspectable_no_viewpoint,
+            p.uninspectable().size());
+  EXPECT_GT(c.uninspectable_no_viewpoint, 0u);
+  EXPECT_EQ(c.uninspectable_given_up, 0u);
 }
 
 TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {

@@ -806,7 +806,10 @@ int main(int argc, char** argv) {
     r << ", \"finish_reason\": " << jsonString(pl->finishReason()) << ", \"uninspectable\": [";
     const auto u = pl->uninspectable();
     for (std::size_t i = 0; i < u.size() && i < 2000; ++i) r << (i ? ", " : "") << "[" << u[i].i << ", " << u[i].j << ", " << u[i].k << "]";
-    r << "], \"uninspectable_count\": " << u.size() << ", \"legs\": " << pl->counters().legs
+    const mission::PlannerCounters& pc = pl->counters();
+    r << "], \"uninspectable_count\": " << u.size() << ", \"uninspectable_by_reason\": {\"no_face\": " << pc.uninspectable_no_face
+      << ", \"unmapped_face\": " << pc.uninspectable_unmapped_face << ", \"given_up\": " << pc.uninspectable_given_up
+      << ", \"no_viewpoint\": " << pc.uninspectable_no_viewpoint << "}" << ", \"legs\": " << pl->counters().legs
       << ", \"frontier_legs\": " << pl->counters().frontier_legs << ", \"look_turns\": " << pl->counters().look_turns << ", \"lazy_updates\": " << pl->counters().lazy_updates << ", \"lazy_leg_failures\": " << pl->counters().lazy_leg_failures << ", \"warm_starts\": " << pl->counters().warm_starts << ", \"polar_joined_iteration\": " << pl->counters().polar_joined_iteration << ", \"crowded_builds\": " << pl->counters().crowded_builds << ", \"build_failures\": " << pl->counters().build_failures << ", \"warm_struck_left_out\": " << pl->counters().warm_struck_left_out << ", \"leg_snapshots\": " << pl->counters().leg_snapshots << ", \"leg_checks\": " << pl->counters().leg_checks << ", \"leg_check_lookups\": " << pl->counters().leg_check_lookups
       << ", \"leg_plan_failures\": " << pl->counters().leg_plan_failures << ", \"blacklisted\": " << pl->counters().blacklisted
       << ", \"booked_voxels\": " << pl->book().counters().voxels_inspected
