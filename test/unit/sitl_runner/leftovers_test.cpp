@@ -66,7 +66,8 @@ class Leftovers : public ::testing::Test {
   }
 
   static std::uint64_t total(const LeftoverReasons& r) {
-    return r.face_not_free + r.witness_occupied + r.witness_unknown + r.sight_blocked + r.grid_only_off + r.map_refused + r.map_ok;
+    return r.face_not_free + r.witness_occupied + r.witness_unknown + r.sight_blocked + r.grid_only_off + r.unreachable + r.map_refused +
+           r.map_ok;
   }
 
   static constexpr double kClearanceM = 0.5;
@@ -163,6 +164,52 @@ TEST_F(Leftovers, PositionsTheMapKeepsAwayFromASurfaceRunningOnAreRefusedNotPlan
   EXPECT_EQ(total(refused), 1u);
   // Kept only 0.05 m from where the surface may run on, every sample is more than that from voxel 6.
   EXPECT_EQ(classify(narrow, false, &polar, px, {2, 1, 1}, 0.05).map_ok, 1u);
+}
+
+TEST_F(Leftovers, PositionsInABayTheVehicleCannotGetIntoAreUnreachable) {
+  // The truth grows a bay of obstacle walls (0.3 m thick; the onboard map never saw them) in front
+  // of the cube's +x face: a frame round the face at x = 3.0-3.3, walls to y = -2 and 5, z = -2
+  // and 5, an end wall at x = 9.0-9.3 with a window of w x w m (y and z from 0.9). A 1.2 m window
+  // leaves one voxel free across it, so the bay is no enclosed solid to the truth; but the
+  // vehicle with its 0.5 m clearance does not fit through: the face's positions are unreachable.
+  // Through a 3.2 m one they are plannable again.
+  auto caged = [&](double w) {
+    World world;
+    MeshBuilder cube;
+    cube.box(Vec3(1.5, 1.5, 1.5), Vec3(1.45, 1.45, 1.45));
+    world.addTriangles(cube.triangles());
+    MeshBuilder walls(SurfaceTag::kObstacle);
+    auto slab = [&](const Vec3& lo, const Vec3& hi) { walls.box(0.5 * (lo + hi), 0.5 * (hi - lo)); };
+    slab({3.0, -2.3, -2.3}, {3.3, 0.0, 5.3});   // frame: -y of the face
+    slab({3.0, 3.0, -2.3}, {3.3, 5.3, 5.3});    // +y
+    slab({3.0, 0.0, -2.3}, {3.3, 3.0, 0.0});    // -z
+    slab({3.0, 0.0, 3.0}, {3.3, 3.0, 5.3});     // +z
+    slab({3.3, -2.3, -2.3}, {9.0, -2.0, 5.3});  // side walls, floor, ceiling
+    slab({3.3, 5.0, -2.3}, {9.0, 5.3, 5.3});
+    slab({3.3, -2.0, -2.3}, {9.0, 5.0, -2.0});
+    slab({3.3, -2.0, 5.0}, {9.0, 5.0, 5.3});
+    const double top = 0.9 + w;
+    slab({9.0, -2.3, -2.3}, {9.3, 0.9, 5.3});   // end wall round the window (y, z from 0.9 to 0.9 + w)
+    slab({9.0, top, -2.3}, {9.3, 5.3, 5.3});
+    slab({9.0, 0.9, -2.3}, {9.3, top, 0.9});
+    slab({9.0, 0.9, top}, {9.3, top, 5.3});
+    world.addTriangles(walls.triangles());
+    world.build();
+    auto g = VoxelGrid::build(world, {});
+    EXPECT_TRUE(g) << g.error();
+    truth_.emplace(std::move(*g));
+    ASSERT_EQ(truth_->state({3, 1, 1}), VoxelState::kFree);
+    ASSERT_EQ(truth_->state({6, 1, 1}), VoxelState::kFree) << "the bay is open at the voxels' scale, not filled";
+  };
+  auto px = [](const VoxelFace& f) { return f.dir == FaceDir::kPosX; };
+  caged(1.2);
+  const LeftoverReasons shut = classify(ViewParams{}, false, nullptr, px);
+  EXPECT_EQ(shut.unreachable, 1u);
+  EXPECT_EQ(total(shut), 1u);
+  caged(3.2);
+  const LeftoverReasons open = classify(ViewParams{}, false, nullptr, px);
+  EXPECT_EQ(open.map_ok, 1u);
+  EXPECT_EQ(total(open), 1u);
 }
 
 }  // namespace

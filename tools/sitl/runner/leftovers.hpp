@@ -14,7 +14,11 @@
 //                   offers (voxel centres, and with half_lattice the half-voxel lattice it falls
 //                   back to, planner.half_voxel_viewpoints; with polar its polar samples,
 //                   planner.polar_viewpoints) passes the rule in the truth itself;
-//   map_refused     such positions pass in the truth, but the onboard map refuses every one of them
+//   unreachable     such positions pass in the truth, but each lies in space the vehicle cannot get
+//                   into from outside (a 0.5-voxel lattice of truth positions with the clearance,
+//                   flooded from the grid's boundary: a spandrel bay behind gaps narrower than the
+//                   vehicle with its clearance);
+//   map_refused     such positions pass in the truth and can be got to, but the onboard map refuses every one of them
 //                   as the generator would: not known free with the clearance, kept reach_clearance_m
 //                   from a free voxel a mapped surface may run into (map.surface_face_band), or the
 //                   face centre out of sight;
@@ -36,6 +40,7 @@ struct LeftoverReasons {
   std::uint64_t witness_unknown = 0;
   std::uint64_t sight_blocked = 0;
   std::uint64_t grid_only_off = 0;
+  std::uint64_t unreachable = 0;
   std::uint64_t map_refused = 0;
   std::uint64_t map_ok = 0;
 };

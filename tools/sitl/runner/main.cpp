@@ -869,7 +869,7 @@ int main(int argc, char** argv) {
     << ", \"bi\": " << left_by_label[static_cast<std::size_t>(map::Label::kInfraInspected)] << "}"
     << ", \"uninspected_bn_why\": {\"face_not_free\": " << why_left.face_not_free << ", \"witness_occupied\": " << why_left.witness_occupied
     << ", \"witness_unknown\": " << why_left.witness_unknown << ", \"sight_blocked\": " << why_left.sight_blocked
-    << ", \"grid_only_off\": " << why_left.grid_only_off << ", \"map_refused\": " << why_left.map_refused << ", \"map_ok\": " << why_left.map_ok << "}"
+    << ", \"grid_only_off\": " << why_left.grid_only_off << ", \"unreachable\": " << why_left.unreachable << ", \"map_refused\": " << why_left.map_refused << ", \"map_ok\": " << why_left.map_ok << "}"
     << ", \"memory_budget_mib\": " << params.exec.memory_budget_mib
     << ", \"memory_peak_mib\": " << num(static_cast<double>(exec::globalArenaStats().peak_bytes) / (1 << 20), 1)
     << ", \"memory_refused\": " << exec::globalArenaStats().failures
