@@ -1609,7 +1609,11 @@ MemoryStats SemanticMap::memory() const {
 // ------------------------------------------------------------------------------------------------
 // Inspection bookkeeping
 
-MarkResult SemanticMap::markFacesInspected(VoxelIndex v, std::uint8_t face_mask) {
+MarkResult SemanticMap::markFacesInspected(VoxelIndex v, std::uint8_t face_mask) { return setFaceBits(v, face_mask, true); }
+
+MarkResult SemanticMap::clearFacesInspected(VoxelIndex v, std::uint8_t face_mask) { return setFaceBits(v, face_mask, false); }
+
+MarkResult SemanticMap::setFaceBits(VoxelIndex v, std::uint8_t face_mask, bool set) {
   face_mask &= SemanticNode::kFaceMask;
   if (!indexInMap(v)) return MarkResult::kBadIndex;
   const octomap::OcTreeKey key = keyOf(v);
@@ -1623,7 +1627,8 @@ MarkResult SemanticMap::markFacesInspected(VoxelIndex v, std::uint8_t face_mask)
     node = c;
   }
   if (classify(node) != Label::kInfraUninspected && classify(node) != Label::kInfraInspected) return MarkResult::kNotInfrastructure;
-  if (face_mask == 0 || (node->semantic() & face_mask) == face_mask) return MarkResult::kNoChange;
+  const std::uint8_t bits = node->semantic() & face_mask;
+  if (face_mask == 0 || (set ? bits == face_mask : bits == 0)) return MarkResult::kNoChange;
   // A voxel inside a pruned block: split the block down to the voxel first.
   if (!tree_.canAllocate(8 * (kTreeDepth - depth), kTreeDepth - depth)) return MarkResult::kOutOfMemory;
   for (; depth < kTreeDepth; ++depth) {
@@ -1631,7 +1636,7 @@ MarkResult SemanticMap::markFacesInspected(VoxelIndex v, std::uint8_t face_mask)
     node = node->child(octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
   }
   const Label before = classify(node);
-  node->setSemantic(static_cast<std::uint8_t>(node->semantic() | face_mask));
+  node->setSemantic(static_cast<std::uint8_t>(set ? node->semantic() | face_mask : node->semantic() & ~face_mask));
   const Label after = classify(node);
   if (before != after) {
     addCounts(before, 1, -1);

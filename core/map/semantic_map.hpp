@@ -252,6 +252,9 @@ class SemanticMap {
   // --- inspection bookkeeping ---
   // Sets face bits on an infrastructure voxel; BN becomes BI once any face is inspected.
   MarkResult markFacesInspected(VoxelIndex v, std::uint8_t face_mask);
+  // Clears them (kMarked when any was set): BI becomes BN again once none is left. For a face
+  // the map has since seen covered (its neighbour occupied), which no longer counts.
+  MarkResult clearFacesInspected(VoxelIndex v, std::uint8_t face_mask);
 
   // --- memory ---
   MemoryStats memory() const;
@@ -266,6 +269,7 @@ class SemanticMap {
   const SemanticOcTree& tree() const { return tree_; }
 
  private:
+  MarkResult setFaceBits(VoxelIndex v, std::uint8_t face_mask, bool set);
   struct Ray {
     float end[3];
     std::uint32_t flags;

@@ -485,12 +485,33 @@ void InspectionPlanner::beginIteration(bool frontier) {
     return;
   }
   map_.setVehiclePosition(vehicle_.position_enu_m);
+  reopenCoveredVoxels();
   if (generator_.begin(map_, vehicle_.position_enu_m, &blacklist_, &observed_, &given_up_) != inspect::BeginStatus::kOk) {
     ++counters_.build_failures;
     finish("viewpoint generator refused its configuration");
     return;
   }
   stage_ = Stage::kGenerate;
+}
+
+void InspectionPlanner::reopenCoveredVoxels() {
+  // A face inspected while the voxel across it was not yet mapped as surface, since seen occupied,
+  // no longer counts (CONTRACT.md: a voxel is inspected when one of its exposed faces is); a voxel
+  // whose every inspected face is covered so is BN again. Left BI, it was counted inspected by the
+  // planner and not by the rule (box_girder_bridge, scene seed 4: six deck voxels whose tops were
+  // pictured before the layer above them was mapped).
+  infra_scratch_.clear();
+  map::InfraQuery q;
+  q.uninspected_only = false;
+  q.require_exposed = false;
+  q.exposure = map::FaceExposure::kNeighbourNotOccupied;
+  q.max_voxels = infra_scratch_.capacity();
+  map_.infrastructureVoxels(q, infra_scratch_);
+  for (const map::InfraVoxel& v : infra_scratch_) {
+    if (v.inspected_faces == 0 || (v.inspected_faces & v.exposed_faces) != 0) continue;
+    if (map_.clearFacesInspected(v.index, v.inspected_faces) == map::MarkResult::kMarked) ++counters_.reopened_voxels;
+  }
+  infra_scratch_.clear();
 }
 
 void InspectionPlanner::stepBuild() {

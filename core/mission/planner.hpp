@@ -177,6 +177,7 @@ struct PlannerCounters {
   std::uint64_t capture_queue_overflow = 0;
   std::uint64_t build_failures = 0;
   std::uint64_t escapes = 0;
+  std::uint64_t reopened_voxels = 0;      // BI voxels made BN again: every inspected face since seen covered
   std::uint64_t planned_voxels = 0;       // BN voxels the stops flown to were planned to inspect
   // Planned voxels the picture missed, by the rule's first failing condition for the voxel's best
   // face (against the map, with the pose the picture was actually taken from).
@@ -286,6 +287,7 @@ class InspectionPlanner final : public LegSource {
   };
 
   void beginIteration(bool frontier);
+  void reopenCoveredVoxels();
   void stepBuild();
   void loadTour();  // the solver's best tour as stops
   void warmStartFromTour();  // the new instance's solve starts from what is left of the flown tour

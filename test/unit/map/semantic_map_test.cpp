@@ -486,6 +486,27 @@ TEST_F(MappedScene, MarkFacesInspectedMovesBnToBi) {
   EXPECT_EQ(map_->recountLabels(), map_->counts());
 }
 
+TEST_F(MappedScene, ClearFacesInspectedMovesBiBackToBnWhenNoFaceIsLeft) {
+  std::vector<InfraVoxel> bn;
+  map_->infrastructureVoxels(InfraQuery{}, bn);
+  ASSERT_FALSE(bn.empty());
+  const LabelCounts before = map_->counts();
+  const InfraVoxel v = bn.front();
+  const std::uint8_t two = static_cast<std::uint8_t>((1u << 0) | (1u << 4));
+  ASSERT_EQ(map_->markFacesInspected(v.index, two), MarkResult::kMarked);
+  // One face cleared: still BI by the other.
+  EXPECT_EQ(map_->clearFacesInspected(v.index, 1u << 0), MarkResult::kMarked);
+  EXPECT_EQ(map_->label(v.index), Label::kInfraInspected);
+  EXPECT_EQ(map_->clearFacesInspected(v.index, 1u << 0), MarkResult::kNoChange);
+  // The last one cleared: BN again, counted so.
+  EXPECT_EQ(map_->clearFacesInspected(v.index, two), MarkResult::kMarked);
+  EXPECT_EQ(map_->label(v.index), Label::kInfraUninspected);
+  EXPECT_EQ(map_->counts(), before);
+  EXPECT_EQ(map_->clearFacesInspected(*map_->indexAt({5.0, -3.0, 3.0}), 1), MarkResult::kNotInfrastructure);
+  EXPECT_EQ(map_->clearFacesInspected({40000, 0, 0}, 1), MarkResult::kBadIndex);
+  EXPECT_EQ(map_->recountLabels(), map_->counts());
+}
+
 TEST_F(MappedScene, RegionExtractCoversOccupiedAndUnknown) {
   AabbEnu box{{6.0, -6.0, 1.0}, {14.0, 2.0, 6.0}};
   std::vector<RegionBox> boxes;

@@ -415,6 +415,40 @@ TEST(InspectionPlanner, SaysItIsStuckWhenNoLegCanLeaveWhereItIs) {
   EXPECT_EQ(c.uninspectable_given_up, 0u);
 }
 
+TEST(InspectionPlanner, ReopensAVoxelWhoseOnlyInspectedFaceIsCovered) {
+  // The wall is one voxel thick (x = 8): (8, 0, 3)'s +y face meets (8, 1, 3), also wall. Marked
+  // inspected on that face alone (as when the face was pictured before its neighbour was mapped),
+  // the voxel is BI by the map yet inspected by no exposed face: the next iteration makes it BN
+  // again. (8, 0, 2), marked on its exposed -x face (towards the room), stays BI.
+  const auto m = inspect::test::mapWallScene(1.0);
+  const map::VoxelIndex covered{8, 0, 3}, seen{8, 0, 2};
+  ASSERT_EQ(m->label(covered), map::Label::kInfraUninspected);
+  ASSERT_EQ(m->label(map::neighbour(covered, static_cast<int>(map::Face::kPosY))), map::Label::kInfraUninspected);
+  ASSERT_EQ(m->label(map::neighbour(seen, static_cast<int>(map::Face::kNegX))), map::Label::kFree);
+  ASSERT_EQ(m->markFacesInspected(covered, 1u << static_cast<int>(map::Face::kPosY)), map::MarkResult::kMarked);
+  ASSERT_EQ(m->markFacesInspected(seen, 1u << static_cast<int>(map::Face::kNegX)), map::MarkResult::kMarked);
+  PlannerSettings s = wallSceneSettings();
+  s.gtsp_work_units = 200'000;
+  InspectionPlanner p(s, *m);
+  VehicleView v;
+  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
+  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
+  v.position_enu_m = v.takeoff_enu_m;
+  Leg leg;
+  for (int frame = 0; frame < 200 && p.counters().iterations == 0; ++frame) {
+    v.t_s += 0.01;
+    p.observe(v);
+    exec::Budget b = exec::Budget::work(2'000'000);
+    p.step(b);
+    (void)p.nextLeg(v, leg);
+  }
+  ASSERT_GE(p.counters().iterations, 1u);
+  EXPECT_EQ(p.counters().reopened_voxels, 1u);
+  EXPECT_EQ(m->label(covered), map::Label::kInfraUninspected);
+  EXPECT_EQ(m->label(seen), map::Label::kInfraInspected);
+  EXPECT_EQ(m->recountLabels(), m->counts());
+}
+
 TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {
   // A band of 2.1-2.4 m with no margins: the wall's front faces are inspectable only from their
   // polar samples (core/inspect's CandidatesSpecial test). Every leg runs out of budget.
