@@ -494,19 +494,23 @@ void InspectionPlanner::beginIteration(bool frontier) {
   stage_ = Stage::kGenerate;
 }
 
+void InspectionPlanner::ruleInfrastructure(bool uninspected_only, bool require_exposed) {
+  infra_scratch_.clear();
+  map::InfraQuery q;
+  q.uninspected_only = uninspected_only;
+  q.require_exposed = require_exposed;
+  q.exposure = map::FaceExposure::kNeighbourNotOccupied;  // the inspection rule's exposure
+  q.max_voxels = infra_scratch_.capacity();
+  map_.infrastructureVoxels(q, infra_scratch_);
+}
+
 void InspectionPlanner::reopenCoveredVoxels() {
   // A face inspected while the voxel across it was not yet mapped as surface, since seen occupied,
   // no longer counts (CONTRACT.md: a voxel is inspected when one of its exposed faces is); a voxel
   // whose every inspected face is covered so is BN again. Left BI, it was counted inspected by the
   // planner and not by the rule (box_girder_bridge, scene seed 4: six deck voxels whose tops were
   // pictured before the layer above them was mapped).
-  infra_scratch_.clear();
-  map::InfraQuery q;
-  q.uninspected_only = false;
-  q.require_exposed = false;
-  q.exposure = map::FaceExposure::kNeighbourNotOccupied;
-  q.max_voxels = infra_scratch_.capacity();
-  map_.infrastructureVoxels(q, infra_scratch_);
+  ruleInfrastructure(false, false);
   for (const map::InfraVoxel& v : infra_scratch_) {
     if (v.inspected_faces == 0 || (v.inspected_faces & v.exposed_faces) != 0) continue;
     if (map_.clearFacesInspected(v.index, v.inspected_faces) == map::MarkResult::kMarked) ++counters_.reopened_voxels;
@@ -957,13 +961,7 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
   const double r = map_.resolutionM();
   const double clearance = settings_.candidates.clearance_m;
   // Infrastructure voxels (BN and BI) with a face whose neighbour is not occupied.
-  infra_scratch_.clear();
-  map::InfraQuery q;
-  q.uninspected_only = false;
-  q.require_exposed = true;
-  q.exposure = map::FaceExposure::kNeighbourNotOccupied;
-  q.max_voxels = infra_scratch_.capacity();
-  map_.infrastructureVoxels(q, infra_scratch_);
+  ruleInfrastructure(false, true);
   const bool any_infrastructure = !infra_scratch_.empty();
 
   struct Target {
@@ -1149,13 +1147,7 @@ void InspectionPlanner::stepFrontier(exec::Budget& budget) {
 void InspectionPlanner::finish(std::string_view reason) {
   finish_reason_.assign(reason.data(), reason.size());
   uninspectable_.clear();
-  infra_scratch_.clear();
-  map::InfraQuery q;
-  q.uninspected_only = true;
-  q.require_exposed = false;
-  q.exposure = map::FaceExposure::kNeighbourNotOccupied;  // the inspection rule's exposure
-  q.max_voxels = infra_scratch_.capacity();
-  map_.infrastructureVoxels(q, infra_scratch_);
+  ruleInfrastructure(true, false);
   // Why each is left, as far as the planner knows: no face the rule could inspect (occupied all
   // round), faces only towards unmapped space (none to look at from mapped free space), given up
   // after missed pictures, or faces towards mapped free space and still no viewpoint left (none

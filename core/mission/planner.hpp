@@ -288,6 +288,9 @@ class InspectionPlanner final : public LegSource {
 
   void beginIteration(bool frontier);
   void reopenCoveredVoxels();
+  // infra_scratch_ := the map's infrastructure voxels, faces exposed as the inspection rule has it
+  // (a neighbour not occupied).
+  void ruleInfrastructure(bool uninspected_only, bool require_exposed);
   void stepBuild();
   void loadTour();  // the solver's best tour as stops
   void warmStartFromTour();  // the new instance's solve starts from what is left of the flown tour

@@ -198,6 +198,15 @@ TEST(InspectionPlanner, LooksRoundBeforeItGivesUpOnAnUnseenWorld) {
   EXPECT_EQ(p.finishReason(), "no infrastructure found and no frontier left");
 }
 
+// Armed at (-3, 0, 0) in the wall scene's room, hovering at the take-off altitude (3 m).
+VehicleView wallSceneVehicle() {
+  VehicleView v;
+  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
+  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
+  v.position_enu_m = v.takeoff_enu_m;
+  return v;
+}
+
 // The planner over inspect::test::mapWallScene(1.0): a gimbal, room for the whole scene.
 PlannerSettings wallSceneSettings() {
   PlannerSettings s;
@@ -430,10 +439,7 @@ TEST(InspectionPlanner, ReopensAVoxelWhoseOnlyInspectedFaceIsCovered) {
   PlannerSettings s = wallSceneSettings();
   s.gtsp_work_units = 200'000;
   InspectionPlanner p(s, *m);
-  VehicleView v;
-  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
-  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
-  v.position_enu_m = v.takeoff_enu_m;
+  VehicleView v = wallSceneVehicle();
   Leg leg;
   for (int frame = 0; frame < 200 && p.counters().iterations == 0; ++frame) {
     v.t_s += 0.01;
@@ -742,10 +748,7 @@ std::uint64_t warmStartsOverTwoIterations(bool warm_start, std::int32_t& iterati
   s.replan_period_s = 1.0;
   s.warm_start = warm_start;
   InspectionPlanner p(s, *m);
-  VehicleView v;
-  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
-  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
-  v.position_enu_m = v.takeoff_enu_m;
+  VehicleView v = wallSceneVehicle();
   Leg leg;
   bool in_flight = false;
   for (int frame = 0; frame < 5'000 && p.iterations().size() < 3; ++frame) {
@@ -776,10 +779,7 @@ std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged) {
   s.gtsp_units_per_work_unit = per;
   s.gtsp_work_units = 640'000;
   InspectionPlanner p(s, *m);
-  VehicleView v;
-  v.home_enu_m = Eigen::Vector3d(-3.0, 0.0, 0.0);
-  v.takeoff_enu_m = Eigen::Vector3d(-3.0, 0.0, 3.0);
-  v.position_enu_m = v.takeoff_enu_m;
+  VehicleView v = wallSceneVehicle();
   p.observe(v);
   Leg leg;
   std::uint64_t frames = 0;
