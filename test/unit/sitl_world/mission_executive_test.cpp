@@ -46,6 +46,42 @@ class StraightLegSource final : public mission::LegSource {
   bool handed_ = false;
 };
 
+// What a flight ended with.
+struct End {
+  firmware::MissionPhase phase = firmware::MissionPhase::kIdle;
+  std::uint64_t legs_blocked = 0;
+  std::uint64_t touchdowns = 0;
+  bool armed = true;
+  Px4Mode mode = Px4Mode::kOffboard;
+};
+
+// Steps the emulator, the link and the mission (2 m/s, 1 m/s^2, the leg source's legs) until the
+// mission is done or aborted, or 120 s pass; `each(ap, link, mission)` runs every step.
+template <class Each>
+End flyUntilEnd(StraightLegSource& source, Each each) {
+  sim::PipeByteStreamPair pipe(16384);
+  AutopilotConfig ac;
+  AutopilotEmulator ap(pipe.a(), ac);
+  mav::LinkConfig lc;
+  mav::AutopilotLink link(lc, pipe.b());
+  firmware::MissionConfig mc;
+  mc.legs = &source;
+  mc.max_speed_m_s = 2.0;
+  mc.max_accel_m_s2 = 1.0;
+  firmware::WaypointMission mission(mc, link, nullptr, false);
+  exec::TimeUs now = 0;
+  for (int i = 0; i < 100 * 120 && mission.phase() != firmware::MissionPhase::kDone && mission.phase() != firmware::MissionPhase::kAborted;
+       ++i) {
+    now += 10'000;
+    ap.stepTo(now);
+    link.poll(now);
+    if (i % 5 == 0) link.streamSetpoint(now);
+    if (i % 2 == 0) mission.step(now);
+    each(ap, link, mission);
+  }
+  return End{mission.phase(), mission.counters().legs_blocked, mission.counters().touchdowns, ap.armed(), ap.mode()};
+}
+
 struct Flight {
   int aborts = 0;
   std::uint64_t legs_blocked = 0;
@@ -54,30 +90,14 @@ struct Flight {
 };
 
 Flight flyTheLeg(bool block) {
-  sim::PipeByteStreamPair pipe(16384);
-  AutopilotConfig ac;
-  AutopilotEmulator ap(pipe.a(), ac);
-  mav::LinkConfig lc;
-  mav::AutopilotLink link(lc, pipe.b());
   StraightLegSource source(block);
-  firmware::MissionConfig mc;
-  mc.legs = &source;
-  mc.max_speed_m_s = 2.0;
-  mc.max_accel_m_s2 = 1.0;
-  firmware::WaypointMission mission(mc, link, nullptr, false);
   Flight f;
-  exec::TimeUs now = 0;
-  for (int i = 0; i < 100 * 120 && mission.phase() != firmware::MissionPhase::kDone; ++i) {
-    now += 10'000;
-    ap.stepTo(now);
-    link.poll(now);
-    if (i % 5 == 0) link.streamSetpoint(now);
-    if (i % 2 == 0) mission.step(now);
+  const End end = flyUntilEnd(source, [&](AutopilotEmulator& ap, mav::AutopilotLink&, firmware::WaypointMission&) {
     if (source.start_.z() > 0.0) f.furthest_along_m = std::max(f.furthest_along_m, ap.positionEnu().x() - source.start_.x());
-  }
-  EXPECT_EQ(mission.phase(), firmware::MissionPhase::kDone) << "the vehicle lands after the leg";
+  });
+  EXPECT_EQ(end.phase, firmware::MissionPhase::kDone) << "the vehicle lands after the leg";
   f.aborts = source.aborts_;
-  f.legs_blocked = mission.counters().legs_blocked;
+  f.legs_blocked = end.legs_blocked;
   f.aborted_along_m = source.aborted_at_.x() - source.start_.x();
   return f;
 }
@@ -96,52 +116,17 @@ TEST(MissionExecutive, StopsWhereItIsWhenTheSourceFindsTheLegBlocked) {
   EXPECT_GT(clear.furthest_along_m, 19.5);
 }
 
-// Steps the emulator, the link and the mission (as flyTheLeg) until the mission ends or 120 s
-// pass; `each(now, ap, link)` runs every step.
-template <class Each>
-firmware::MissionPhase flyUntilEnd(StraightLegSource& source, firmware::WaypointMission*& out, Each each,
-                                   std::uint64_t* touchdowns = nullptr, bool* armed = nullptr, Px4Mode* mode = nullptr) {
-  sim::PipeByteStreamPair pipe(16384);
-  AutopilotConfig ac;
-  AutopilotEmulator ap(pipe.a(), ac);
-  mav::LinkConfig lc;
-  mav::AutopilotLink link(lc, pipe.b());
-  firmware::MissionConfig mc;
-  mc.legs = &source;
-  firmware::WaypointMission mission(mc, link, nullptr, false);
-  out = &mission;
-  exec::TimeUs now = 0;
-  for (int i = 0; i < 100 * 120 && mission.phase() != firmware::MissionPhase::kDone && mission.phase() != firmware::MissionPhase::kAborted;
-       ++i) {
-    now += 10'000;
-    ap.stepTo(now);
-    link.poll(now);
-    if (i % 5 == 0) link.streamSetpoint(now);
-    if (i % 2 == 0) mission.step(now);
-    each(now, ap, link);
-  }
-  if (touchdowns != nullptr) *touchdowns = mission.counters().touchdowns;
-  if (armed != nullptr) *armed = ap.armed();
-  if (mode != nullptr) *mode = ap.mode();
-  out = nullptr;
-  return mission.phase();
-}
-
 TEST(MissionExecutive, LandsWhereItTouchedDownInFlightAndEndsAborted) {
   // A leg straight down to the ground (as a retreat down the take-off climb once did): the
   // autopilot follows it and says on_ground. Flying on would take off again from there; the
   // executive lands instead, tells the source the leg was aborted, and ends aborted, not done.
   StraightLegSource source(false, Eigen::Vector3d(0.0, 0.0, -10.0));
-  firmware::WaypointMission* m = nullptr;
-  std::uint64_t touchdowns = 0;
-  bool armed = true;
-  Px4Mode mode = Px4Mode::kOffboard;
-  const auto phase = flyUntilEnd(source, m, [](exec::TimeUs, AutopilotEmulator&, mav::AutopilotLink&) {}, &touchdowns, &armed, &mode);
-  EXPECT_EQ(phase, firmware::MissionPhase::kAborted);
-  EXPECT_EQ(touchdowns, 1u);
+  const End end = flyUntilEnd(source, [](AutopilotEmulator&, mav::AutopilotLink&, firmware::WaypointMission&) {});
+  EXPECT_EQ(end.phase, firmware::MissionPhase::kAborted);
+  EXPECT_EQ(end.touchdowns, 1u);
   EXPECT_EQ(source.aborts_, 1);
-  EXPECT_FALSE(armed);
-  EXPECT_EQ(mode, Px4Mode::kHold) << "landed (LAND), disarmed, back to hold";
+  EXPECT_FALSE(end.armed);
+  EXPECT_EQ(end.mode, Px4Mode::kHold) << "landed (LAND), disarmed, back to hold";
 }
 
 TEST(MissionExecutive, EndsTheMissionWhenTheVehicleIsDisarmedInFlight) {
@@ -149,23 +134,18 @@ TEST(MissionExecutive, EndsTheMissionWhenTheVehicleIsDisarmedInFlight) {
   // executive asks for will fly any more. It ends aborted as soon as the heartbeat says so, before
   // the fall ends (not as a touchdown).
   StraightLegSource source(false, Eigen::Vector3d(20.0, 0.0, 20.0));
-  firmware::WaypointMission* m = nullptr;
   bool sent = false;
   firmware::MissionPhase at_disarm = firmware::MissionPhase::kIdle;
-  std::uint64_t touchdowns = 0;
-  const auto phase = flyUntilEnd(
-      source, m,
-      [&](exec::TimeUs, AutopilotEmulator& ap, mav::AutopilotLink& link) {
-        if (!sent && source.start_.z() > 0.0 && ap.positionEnu().z() - source.start_.z() >= 10.0) {
-          sent = link.sendCommand(400, {0.0f, 21196.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f}) != mav::kNoTicket;
-        }
-        if (sent && at_disarm == firmware::MissionPhase::kIdle && !ap.armed()) at_disarm = m->phase();
-      },
-      &touchdowns);
+  const End end = flyUntilEnd(source, [&](AutopilotEmulator& ap, mav::AutopilotLink& link, firmware::WaypointMission& mission) {
+    if (!sent && source.start_.z() > 0.0 && ap.positionEnu().z() - source.start_.z() >= 10.0) {
+      sent = link.sendCommand(400, {0.0f, 21196.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f}) != mav::kNoTicket;
+    }
+    if (sent && at_disarm == firmware::MissionPhase::kIdle && !ap.armed()) at_disarm = mission.phase();
+  });
   ASSERT_TRUE(sent);
   EXPECT_EQ(at_disarm, firmware::MissionPhase::kFly);
-  EXPECT_EQ(phase, firmware::MissionPhase::kAborted);
-  EXPECT_EQ(touchdowns, 0u);
+  EXPECT_EQ(end.phase, firmware::MissionPhase::kAborted);
+  EXPECT_EQ(end.touchdowns, 0u);
 }
 
 }  // namespace

@@ -34,12 +34,8 @@ class TruthReach {
     for (int a = 0; a < 3; ++a) n_[a] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(extent[a] / step_m)));
     const auto nodes = static_cast<std::size_t>(n_[0] * n_[1] * n_[2]);
     if (nodes > kMaxNodes) return;
-    // 0 blocked, 1 free, 2 reached.
+    // 0 blocked, 1 free, 2 reached; the free nodes on the boundary are reached from outside.
     state_.assign(nodes, 0);
-    for (std::int64_t k = 0; k < n_[2]; ++k)
-      for (std::int64_t j = 0; j < n_[1]; ++j)
-        for (std::int64_t i = 0; i < n_[0]; ++i)
-          if (truth.positionFree(node(i, j, k), clearance_m)) state_[index(i, j, k)] = 1;
     std::vector<std::uint32_t> queue;
     auto visit = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
       std::uint8_t& s = state_[index(i, j, k)];
@@ -49,8 +45,11 @@ class TruthReach {
     };
     for (std::int64_t k = 0; k < n_[2]; ++k)
       for (std::int64_t j = 0; j < n_[1]; ++j)
-        for (std::int64_t i = 0; i < n_[0]; ++i)
+        for (std::int64_t i = 0; i < n_[0]; ++i) {
+          if (!truth.positionFree(node(i, j, k), clearance_m)) continue;
+          state_[index(i, j, k)] = 1;
           if (i == 0 || j == 0 || k == 0 || i == n_[0] - 1 || j == n_[1] - 1 || k == n_[2] - 1) visit(i, j, k);
+        }
     for (std::size_t head = 0; head < queue.size(); ++head) {
       const std::int64_t at = queue[head];
       const std::int64_t i = at % n_[0], j = (at / n_[0]) % n_[1], k = at / (n_[0] * n_[1]);
