@@ -24,6 +24,14 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   // off by up to the yaw tolerance.
   s.candidates.margin_position_m = p.mission.capture_tolerance_m;
   s.candidates.margin_fov_rad += p.mission.capture_yaw_tolerance_deg * (3.14159265358979323846 / 180.0);
+  // Their clearance is a millimetre more than the leg checker's: it pads the vehicle's radii by
+  // kNumericPadM, so a viewpoint the map found free by less than that (a polar sample 0.8 mm beyond
+  // the clearance above the ground) was a goal in collision for every leg planned to it
+  // (truss_bridge with the margins at their least: 230 legs), and one right at the checker's
+  // radius falls either way by rounding.
+  constexpr double kBeyondCheckerM = 2.0 * motion::CollisionChecker::kNumericPadM;
+  s.candidates.clearance_m += kBeyondCheckerM;
+  s.candidates.reach_clearance_m += kBeyondCheckerM;
   s.candidates.horizon_m = p.planner.horizon_m;
   s.candidates.max_voxels = p.planner.max_voxels;
   s.candidates.observe_per_voxel = static_cast<std::int32_t>(p.planner.observe_per_voxel);

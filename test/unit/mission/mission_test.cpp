@@ -137,6 +137,42 @@ TEST(MapOccupancy, CarriesTheFacesASurfaceRunsThroughToTheCollisionSnapshot) {
   EXPECT_EQ(checker.classify({3.45, 0.5, 0.5}), motion::PointClass::kFree);    // 0.55 m
 }
 
+TEST(Settings, AViewpointTheMapFindsFreeIsAGoalTheLegCheckerAccepts) {
+  // A floor (voxel layer k = 0, its top at z = 1) seen from 5 m up. The generator keeps a viewpoint
+  // when the map finds the ball of the clearance round it free; the leg checker pads the vehicle's
+  // radius by kNumericPadM. A polar sample 0.8 mm beyond the clearance above the ground was free for
+  // one and a goal in collision for the other on every leg planned to it.
+  const config::LoadResult defaults = config::loadConfig("", "defaults");
+  ASSERT_TRUE(defaults.ok());
+  const PlannerSettings s = plannerSettingsFromParams(defaults.params, 32'000);
+  map::MapConfig mc;
+  mc.resolution_m = 1.0;
+  mc.memory_mib = 16;
+  mc.pin_infrastructure_hits = 1;
+  mc.surface_face_band = defaults.params.map.surface_face_band;
+  map::SemanticMap m(mc);
+  std::vector<Eigen::Vector3f> pts;
+  for (int a = -80; a <= 80; ++a)
+    for (int b = -80; b <= 80; ++b) pts.emplace_back(0.1f * static_cast<float>(a) + 0.05f, 0.1f * static_cast<float>(b) + 0.05f, 0.95f);
+  m.integrateScan({Eigen::Vector3d(0.5, 0.5, 5.0), pts, std::vector<map::PointClass>(pts.size(), map::PointClass::kObstacle)});
+  MapOccupancy view(m, nullptr);
+  motion::CollisionChecker checker(s.checker);
+  ASSERT_EQ(checker.prepare(view, {{-2, -2, 1}, {3, 3, 4}}), motion::CheckerStatus::kOk);
+  const double contract_m = defaults.params.vehicle.radius_m + defaults.params.vehicle.safety_margin_m;
+  int map_free = 0, between = 0;
+  for (int step = -50; step <= 50; ++step) {
+    const Eigen::Vector3d p(0.5, 0.5, 1.0 + contract_m + 1e-4 * step);
+    const bool gen_free = m.isKnownFree(p, s.candidates.clearance_m, s.candidates.reach_clearance_m);
+    const bool leg_free = checker.classify({p.x(), p.y(), p.z()}) == motion::PointClass::kFree;
+    if (gen_free) ++map_free;
+    EXPECT_FALSE(gen_free && !leg_free) << "free for the viewpoints, in collision for the legs at " << p.z() - 1.0 << " m";
+    // The band the old clearance let through: free in the map at the contract's clearance alone.
+    if (m.isKnownFree(p, contract_m, defaults.params.vehicle.radius_m + defaults.params.vehicle.reach_margin_m) && !leg_free) ++between;
+  }
+  EXPECT_GT(map_free, 0);   // the sweep reaches the free side
+  EXPECT_GT(between, 0);    // and crosses the millimetre where the two used to disagree
+}
+
 TEST(EscapePoint, LeavesABlockedStartForTheNearestFreePoint) {
   motion::VoxelGrid g(1.0, {-10, -10, -10}, 20, 20, 20, motion::Occupancy::kFree);
   g.set({0, 0, 0}, motion::Occupancy::kOccupied);
