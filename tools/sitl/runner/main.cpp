@@ -354,7 +354,8 @@ int main(int argc, char** argv) {
   // The mission's own candidate settings: the clearance its viewpoints keep (vehicle radius +
   // safety margin) and, below, its margins.
   const inspect::CandidateConfig planner_candidates = mission::plannerSettingsFromParams(params, 1).candidates;
-  const double clearance_m = planner_candidates.clearance_m;
+  // The contract's clearance, exactly (the planner's viewpoints keep the leg checker's pad beyond it).
+  const double clearance_m = params.vehicle.radius_m + params.vehicle.safety_margin_m;
   const auto insp = sitl::computeInspectable(*grid, faces, {.view = view, .clearance_m = clearance_m});
   const auto counts = sitl::countInspectable(*grid, faces, insp);
   // The same with the planner's margins (the mission's CandidateConfig: band, cone and FOV margins,
@@ -783,7 +784,7 @@ int main(int argc, char** argv) {
   }
   const sitl::PolarSampling polar{planner_candidates.planView(), planner_candidates.margin_position_m};
   const sitl::LeftoverReasons why_left =
-      sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, clearance_m,
+      sitl::classifyLeftovers(*grid, faces, insp, voxel_done, face_voxel, topo.semanticMap(), view, planner_candidates.clearance_m,
                               params.planner.half_voxel_viewpoints, params.planner.polar_viewpoints ? &polar : nullptr,
                               planner_candidates.reach_clearance_m);
   const std::string sha = fileSha256(log_path);
