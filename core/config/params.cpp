@@ -170,7 +170,7 @@ constexpr std::array kSchema{
     floatParam(GATSBI_PARAM(planner, horizon_m), "m", 0.0, 0.0, 1000.0,
                "Receding horizon: plan only BN voxels within this half-size box of the vehicle (0: all)."),
     intParam(GATSBI_PARAM(planner, max_voxels), "", 4096, 16, 65536,
-             "Most BN voxels one planning iteration takes (capacity; the rest waits for the next)."),
+             "Most BN voxels one planning iteration takes (capacity; the rest waits for the next). Four times this is the most infrastructure voxels the passes over the whole structure see (reopening, frontier targets, the finish list); infrastructure_truncated in the planner's log line and result.json counts the passes that reached it."),
     intParam(GATSBI_PARAM(planner, max_gtsp_vertices), "", 3000, 16, 20000,
              "Capacity of the GTSP instance (vertices); memory grows with its square."),
     intParam(GATSBI_PARAM(planner, crowded_shots_per_voxel), "", 4, 0, 1024,

@@ -502,6 +502,7 @@ void InspectionPlanner::ruleInfrastructure(bool uninspected_only, bool require_e
   q.exposure = map::FaceExposure::kNeighbourNotOccupied;  // the inspection rule's exposure
   q.max_voxels = infra_scratch_.capacity();
   map_.infrastructureVoxels(q, infra_scratch_);
+  if (infra_scratch_.size() >= infra_scratch_.capacity()) ++counters_.infrastructure_truncated;
 }
 
 void InspectionPlanner::reopenCoveredVoxels() {
@@ -1201,7 +1202,7 @@ std::size_t InspectionPlanner::describe(std::span<char> out) const {
       out.data(), out.size(),
       "stage=%.*s iterations=%llu legs=%llu frontier_legs=%llu skipped=%llu blacklisted=%llu lazy_updates=%llu "
       "lazy_failures=%llu leg_failures=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
-      "finish=\"%s\"",
+      "infra_truncated=%llu finish=\"%s\"",
       static_cast<int>(toString(stage_).size()), toString(stage_).data(), static_cast<unsigned long long>(counters_.iterations),
       static_cast<unsigned long long>(counters_.legs), static_cast<unsigned long long>(counters_.frontier_legs),
       static_cast<unsigned long long>(counters_.viewpoints_skipped), static_cast<unsigned long long>(counters_.blacklisted),
@@ -1209,7 +1210,7 @@ std::size_t InspectionPlanner::describe(std::span<char> out) const {
       static_cast<unsigned long long>(counters_.leg_plan_failures),
       static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.leg_checks),
       static_cast<unsigned long long>(counters_.legs_blocked), static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
-      uninspectable_.size(), finish_reason_.c_str());
+      uninspectable_.size(), static_cast<unsigned long long>(counters_.infrastructure_truncated), finish_reason_.c_str());
   return n < 0 ? 0 : std::min(static_cast<std::size_t>(n), out.size() - 1);
 }
 

@@ -178,6 +178,9 @@ struct PlannerCounters {
   std::uint64_t build_failures = 0;
   std::uint64_t escapes = 0;
   std::uint64_t reopened_voxels = 0;      // BI voxels made BN again: every inspected face since seen covered
+  // Queries of the map's infrastructure (reopening, frontier targets, the finish list) that filled
+  // their scratch (4 x planner.max_voxels) and so saw only part of the structure: raise max_voxels.
+  std::uint64_t infrastructure_truncated = 0;
   std::uint64_t planned_voxels = 0;       // BN voxels the stops flown to were planned to inspect
   // Planned voxels the picture missed, by the rule's first failing condition for the voxel's best
   // face (against the map, with the pose the picture was actually taken from).

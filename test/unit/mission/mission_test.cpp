@@ -491,6 +491,41 @@ TEST(InspectionPlanner, ReopensAVoxelWhoseOnlyInspectedFaceIsCovered) {
   EXPECT_EQ(m->recountLabels(), m->counts());
 }
 
+TEST(InspectionPlanner, CountsTheInfrastructureQueriesThatFilledTheirScratch) {
+  // The scratch holds 4 x planner.max_voxels: at 4 it cannot hold the wall's 24 voxels,
+  // and reopening, frontier targets and the finish list would see part of the structure. Counted
+  // (result.json, the planner's log line), not silent; at the default it holds them all.
+  const auto count = [](std::int32_t max_voxels) {
+    const auto m = inspect::test::mapWallScene(1.0);
+    std::vector<map::InfraVoxel> all;
+    map::InfraQuery q;
+    q.uninspected_only = false;
+    q.require_exposed = false;
+    m->infrastructureVoxels(q, all);
+    EXPECT_GT(all.size(), 16u);
+    PlannerSettings s = wallSceneSettings();
+    s.candidates.max_voxels = max_voxels;
+    s.gtsp_work_units = 200'000;
+    InspectionPlanner p(s, *m);
+    VehicleView v = wallSceneVehicle();
+    Leg leg;
+    for (int frame = 0; frame < 200 && p.counters().iterations == 0; ++frame) {
+      v.t_s += 0.01;
+      p.observe(v);
+      exec::Budget b = exec::Budget::work(2'000'000);
+      p.step(b);
+      (void)p.nextLeg(v, leg);
+    }
+    EXPECT_GE(p.counters().iterations, 1u);
+    char text[640];
+    const std::size_t n = p.describe({text, sizeof text});
+    EXPECT_NE(std::string_view(text, n).find("infra_truncated=" + std::to_string(p.counters().infrastructure_truncated)), std::string_view::npos);
+    return p.counters().infrastructure_truncated;
+  };
+  EXPECT_GE(count(4), 1u);
+  EXPECT_EQ(count(4096), 0u);
+}
+
 TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {
   // A band of 2.1-2.4 m with no margins: the wall's front faces are inspectable only from their
   // polar samples (core/inspect's CandidatesSpecial test). Every leg runs out of budget.

@@ -814,6 +814,7 @@ int main(int argc, char** argv) {
       << ", \"frontier_legs\": " << pl->counters().frontier_legs << ", \"look_turns\": " << pl->counters().look_turns << ", \"lazy_updates\": " << pl->counters().lazy_updates << ", \"lazy_leg_failures\": " << pl->counters().lazy_leg_failures << ", \"warm_starts\": " << pl->counters().warm_starts << ", \"polar_joined_iteration\": " << pl->counters().polar_joined_iteration << ", \"crowded_builds\": " << pl->counters().crowded_builds << ", \"build_failures\": " << pl->counters().build_failures << ", \"warm_struck_left_out\": " << pl->counters().warm_struck_left_out << ", \"leg_snapshots\": " << pl->counters().leg_snapshots << ", \"leg_checks\": " << pl->counters().leg_checks << ", \"leg_check_lookups\": " << pl->counters().leg_check_lookups
       << ", \"leg_plan_failures\": " << pl->counters().leg_plan_failures << ", \"blacklisted\": " << pl->counters().blacklisted
       << ", \"reopened_voxels\": " << pl->counters().reopened_voxels
+      << ", \"infrastructure_truncated\": " << pl->counters().infrastructure_truncated
       << ", \"booked_voxels\": " << pl->book().counters().voxels_inspected
       << ", \"planned_voxels\": " << pl->counters().planned_voxels << ", \"planned_voxels_hit\": " << pl->counters().planned_voxels_hit
       << ", \"planned_missed\": {\"distance\": " << pl->counters().missed_distance << ", \"cone\": " << pl->counters().missed_cone
