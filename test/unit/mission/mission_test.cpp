@@ -460,6 +460,20 @@ TEST(InspectionPlanner, SaysItIsStuckWhenNoLegCanLeaveWhereItIs) {
   EXPECT_EQ(c.uninspectable_given_up, 0u);
 }
 
+// Frames of 10 ms with the wall scene's vehicle hovering at its take-off point, until the planner
+// has begun its first iteration (at most 2 s).
+void stepUntilFirstIteration(InspectionPlanner& p) {
+  VehicleView v = wallSceneVehicle();
+  Leg leg;
+  for (int frame = 0; frame < 200 && p.counters().iterations == 0; ++frame) {
+    v.t_s += 0.01;
+    p.observe(v);
+    exec::Budget b = exec::Budget::work(2'000'000);
+    p.step(b);
+    (void)p.nextLeg(v, leg);
+  }
+}
+
 TEST(InspectionPlanner, ReopensAVoxelWhoseOnlyInspectedFaceIsCovered) {
   // The wall is one voxel thick (x = 8): (8, 0, 3)'s +y face meets (8, 1, 3), also wall. Marked
   // inspected on that face alone (as when the face was pictured before its neighbour was mapped),
@@ -475,15 +489,7 @@ TEST(InspectionPlanner, ReopensAVoxelWhoseOnlyInspectedFaceIsCovered) {
   PlannerSettings s = wallSceneSettings();
   s.gtsp_work_units = 200'000;
   InspectionPlanner p(s, *m);
-  VehicleView v = wallSceneVehicle();
-  Leg leg;
-  for (int frame = 0; frame < 200 && p.counters().iterations == 0; ++frame) {
-    v.t_s += 0.01;
-    p.observe(v);
-    exec::Budget b = exec::Budget::work(2'000'000);
-    p.step(b);
-    (void)p.nextLeg(v, leg);
-  }
+  stepUntilFirstIteration(p);
   ASSERT_GE(p.counters().iterations, 1u);
   EXPECT_EQ(p.counters().reopened_voxels, 1u);
   EXPECT_EQ(m->label(covered), map::Label::kInfraUninspected);
@@ -507,15 +513,7 @@ TEST(InspectionPlanner, CountsTheInfrastructureQueriesThatFilledTheirScratch) {
     s.candidates.max_voxels = max_voxels;
     s.gtsp_work_units = 200'000;
     InspectionPlanner p(s, *m);
-    VehicleView v = wallSceneVehicle();
-    Leg leg;
-    for (int frame = 0; frame < 200 && p.counters().iterations == 0; ++frame) {
-      v.t_s += 0.01;
-      p.observe(v);
-      exec::Budget b = exec::Budget::work(2'000'000);
-      p.step(b);
-      (void)p.nextLeg(v, leg);
-    }
+    stepUntilFirstIteration(p);
     EXPECT_GE(p.counters().iterations, 1u);
     char text[640];
     const std::size_t n = p.describe({text, sizeof text});
