@@ -888,7 +888,9 @@ bool ViewpointGenerator::clearanceOk(std::int32_t position) {
   if (pos.clearance == kClearanceUntested) {
     charge(clearance_cost_);
     const Eigen::Vector3d q = positionEnuM(position);
-    if (map_->isKnownFree(q, config_.clearance_m, config_.reach_clearance_m)) {
+    if (config_.ground_layer_occupied && q.z() < (std::floor(config_.ground_z_m / res_m_) + 1.0) * res_m_ + config_.clearance_m) {
+      pos.clearance = kClearanceBlocked;  // within the clearance of the ground's voxel layer
+    } else if (map_->isKnownFree(q, config_.clearance_m, config_.reach_clearance_m)) {
       pos.clearance = kClearanceFree;
     } else if (!config_.half_voxel_fallback && !polar_on_) {
       pos.clearance = kClearanceBlocked;  // only the fallback asks why

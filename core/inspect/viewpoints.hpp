@@ -244,6 +244,12 @@ struct CandidateConfig {
   double observe_range_m = 60.0;
   double ground_z_m = 0.0;
   std::size_t max_observations = 0;  // (position, voxel) pairs: max_voxels * observe_per_voxel
+  // The voxel layer that holds the ground plane (ground_z_m) counts as occupied for the clearance
+  // from the start: range noise puts ground returns on both sides of a plane lying on a voxel
+  // boundary, and the map fills the layer above it voxel by voxel, so a position kept low over a
+  // voxel not filled yet became a goal in collision later (truss_bridge: 6 legs a run, each
+  // viewpoint blacklisted). Off: the map alone decides (the unit tests' scenes stand on z = 0).
+  bool ground_layer_occupied = false;
 };
 
 // The configuration with every derived capacity (the 0s above) filled in and limits applied.

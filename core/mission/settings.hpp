@@ -38,6 +38,7 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.candidates.observe_max_voxels = static_cast<std::int32_t>(p.planner.observe_max_voxels);
   s.candidates.observe_max_elevation_rad = p.planner.observe_max_elevation_deg * (3.14159265358979323846 / 180.0);
   s.candidates.ground_z_m = p.map.ground_height_m;
+  s.candidates.ground_layer_occupied = true;
   s.book = inspect::bookConfigFromParams(p);
   s.max_gtsp_vertices = static_cast<std::int32_t>(p.planner.max_gtsp_vertices);
   s.crowded_shots_per_voxel = static_cast<std::int32_t>(p.planner.crowded_shots_per_voxel);

@@ -250,6 +250,29 @@ TEST_P(Candidates, APositionMarginKeepsEveryShotValidFromAnywhereInItsBall) {
 
 INSTANTIATE_TEST_SUITE_P(Resolutions, Candidates, ::testing::Values(1.0, 0.5));
 
+TEST(CandidatesSpecial, TheGroundsVoxelLayerKeepsItsClearanceBeforeItIsMapped) {
+  // A ground plane at z = 1.2 (the wall scene maps none) lies in voxel layer 1. With the layer
+  // counted occupied, no kept position is within the clearance of its top (z = 2); without it the
+  // map alone decides and some are.
+  const map::SemanticMap& m = sharedWallMap(1.0);
+  const auto lowest = [&](bool ground_layer) {
+    CandidateConfig cfg = wallConfig(1.0, 6);
+    cfg.ground_z_m = 1.2;
+    cfg.ground_layer_occupied = ground_layer;
+    ViewpointGenerator g(cfg);
+    runToDone(g, m);
+    EXPECT_GT(g.keptPairCount(), 0u);
+    double z_min = 1e9;
+    for (const ViewPair& p : g.pairs()) z_min = std::min(z_min, g.positionEnuM(p.position).z());
+    return std::make_pair(z_min, cfg.clearance_m);
+  };
+  const auto [z_on, clearance] = lowest(true);
+  const auto [z_off, unused] = lowest(false);
+  (void)unused;
+  EXPECT_GE(z_on, 2.0 + clearance);
+  EXPECT_LT(z_off, 2.0 + clearance);
+}
+
 TEST(CandidatesSpecial, UpFacingCameraCannotSeeAWallAboveTheGround) {
   const map::SemanticMap& m = sharedWallMap(1.0);
   CandidateConfig cfg = wallConfig(1.0, 4);
