@@ -786,7 +786,7 @@ void ViewpointGenerator::observeVoxel(std::size_t vi) {
           const auto sidx = map::indexAt(*target + dir * r, res_m_);
           if (!sidx) continue;
           const Eigen::Vector3d sc = map::centerOf(*sidx, res_m_);
-          if (sc.z() < config_.ground_z_m + config_.clearance_m) continue;
+          if (sc.z() < groundFloorZ() + config_.clearance_m) continue;
           const PositionKey key = positionKey(*sidx);
           if ((observed_ != nullptr && observed_->contains(key)) || (blacklist_ != nullptr && blacklist_->contains(key))) continue;
           std::int32_t p = lookupPosition(key);
@@ -883,12 +883,16 @@ std::optional<std::int32_t> ViewpointGenerator::findPosition(PositionKey key) co
   return p;
 }
 
+double ViewpointGenerator::groundFloorZ() const {
+  return config_.ground_layer_occupied ? (std::floor(config_.ground_z_m / res_m_) + 1.0) * res_m_ : config_.ground_z_m;
+}
+
 bool ViewpointGenerator::clearanceOk(std::int32_t position) {
   CandidatePosition& pos = positions_[static_cast<std::size_t>(position)];
   if (pos.clearance == kClearanceUntested) {
     charge(clearance_cost_);
     const Eigen::Vector3d q = positionEnuM(position);
-    if (config_.ground_layer_occupied && q.z() < (std::floor(config_.ground_z_m / res_m_) + 1.0) * res_m_ + config_.clearance_m) {
+    if (config_.ground_layer_occupied && q.z() < groundFloorZ() + config_.clearance_m) {
       pos.clearance = kClearanceBlocked;  // within the clearance of the ground's voxel layer
     } else if (map_->isKnownFree(q, config_.clearance_m, config_.reach_clearance_m)) {
       pos.clearance = kClearanceFree;

@@ -438,6 +438,9 @@ class ViewpointGenerator {
   // Position table.
   std::int32_t lookupPosition(PositionKey key) const;
   std::int32_t insertPosition(map::VoxelIndex index, PositionKey key, const Eigen::Vector3d& q_m);
+  // The height the clearance is kept from: the top of the ground's voxel layer
+  // (ground_layer_occupied) or the ground plane itself.
+  double groundFloorZ() const;
   bool clearanceOk(std::int32_t position);
   bool lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m);
   bool fovOk(const CameraPose& pose, std::int32_t position, std::int32_t face) const;
