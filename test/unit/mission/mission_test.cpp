@@ -352,7 +352,9 @@ TEST(InspectionPlanner, CountsTheLazyEvaluationsFirstLegsWithNoPathApart) {
     exec::Budget b = exec::Budget::work(2'000'000);
     const std::uint64_t lazy_before = r.p->counters().lazy_leg_failures;
     r.p->step(b);
-    if (r.p->counters().lazy_leg_failures > lazy_before) EXPECT_TRUE(motion::noPathFound(r.p->counters().last_leg_failure));
+    if (r.p->counters().lazy_leg_failures > lazy_before) {
+      EXPECT_TRUE(motion::noPathFound(r.p->counters().last_leg_failure));
+    }
     ASSERT_NE(r.p->nextLeg(r.v, leg), LegRequest::kLeg) << "no leg can be planned with two nodes";
   }
   ASSERT_GE(r.p->counters().lazy_leg_failures, 2u);
