@@ -52,6 +52,7 @@ MissionConfig missionConfigFrom(const config::Params& p) {
   m.capture_tolerance_m = p.mission.capture_tolerance_m;
   m.capture_yaw_tolerance_rad = p.mission.capture_yaw_tolerance_deg * 3.14159265358979323846 / 180.0;
   m.capture_settle_us = static_cast<exec::TimeUs>(p.mission.capture_settle_s * 1e6);
+  m.transit_yaw_rate_rad_s = p.mission.transit_yaw_rate_deg_s * 3.14159265358979323846 / 180.0;
   m.link_loss_hold_us = static_cast<exec::TimeUs>(p.mission.link_loss_hold_s * 1e6);
   m.gimbal = p.camera.mount == config::CameraMount::kGimbal;
   switch (p.camera.mount) {

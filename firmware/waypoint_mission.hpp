@@ -61,6 +61,7 @@ struct MissionConfig {
   double capture_tolerance_m = 0.15;
   double capture_yaw_tolerance_rad = 0.035;
   exec::TimeUs capture_settle_us = 300'000;
+  double transit_yaw_rate_rad_s = 0.0;  // turn while flying a leg (motion::transitYawOffsetRad)
   exec::TimeUs link_loss_hold_us = 5'000'000;
   bool gimbal = false;           // point the gimbal at each stop's pitch (else the camera's pitch is fixed)
   double camera_pitch_rad = 0.0;  // fixed mounts: the optical axis' pitch

@@ -169,6 +169,7 @@ struct Params {
     double capture_tolerance_m = 0.0;
     double capture_yaw_tolerance_deg = 0.0;
     double capture_settle_s = 0.0;
+    double transit_yaw_rate_deg_s = 0.0;
     double geofence_radius_m = 0.0;
     double geofence_max_altitude_m = 0.0;
     double max_duration_s = 0.0;

@@ -132,4 +132,12 @@ TrajectorySample Trajectory::sample(double t_s) const {
   return out;
 }
 
+double transitYawOffsetRad(double t_s, double duration_s, double max_rate_rad_s) {
+  if (!(duration_s > 0.0) || !(max_rate_rad_s > 0.0) || !(t_s > 0.0) || t_s >= duration_s) return 0.0;
+  constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+  const double turns = std::floor(max_rate_rad_s * duration_s / kTwoPi);
+  if (turns >= 1.0) return std::fmod(turns * kTwoPi * (t_s / duration_s), kTwoPi);
+  return max_rate_rad_s * std::min(t_s, duration_s - t_s);
+}
+
 }  // namespace gatsbi::motion

@@ -64,4 +64,17 @@ class Trajectory {
   Vec3 end_;
 };
 
+// Heading offset (rad in [0, 2 pi), from the stop's heading) at t_s into a leg of duration_s flown
+// with a transit turn of at most max_rate_rad_s: the vehicle turns about its vertical axis while it
+// flies and faces the stop's heading again when it gets there, so that a LiDAR whose spin axis is
+// tilted on its mount scans up and down all round instead of in one fixed band, and no turn is left
+// to make before the picture. A leg long enough for whole turns makes k = floor(rate * duration /
+// 2 pi) of them, one way, at 2 pi k / duration; a shorter one turns out at max_rate_rad_s for half
+// the leg and back for the other half. A smooth turn: turning one way at the rate and back to the
+// stop's heading at the autopilot's own rate on arrival (a jump of up to half a turn) instead left
+// 11 infrastructure voxels in silo's map that the scene does not have and 79 legs without a path
+// (the smooth turn: 1 and 2). 0 at both ends, before the start, after the end, and for a rate or
+// duration <= 0.
+double transitYawOffsetRad(double t_s, double duration_s, double max_rate_rad_s);
+
 }  // namespace gatsbi::motion

@@ -275,4 +275,49 @@ TEST(Trajectory, RespectsLimitsAndFollowsThePolyline) {
 }
 
 }  // namespace
+constexpr double kPi = 3.14159265358979323846;
+
+TEST(TransitYaw, StartsAndEndsOnTheStopsHeading) {
+  for (const double duration_s : {0.5, 3.0, 6.0, 6.3, 20.0, 61.7}) {
+    EXPECT_EQ(transitYawOffsetRad(0.0, duration_s, 1.0), 0.0) << duration_s;
+    EXPECT_EQ(transitYawOffsetRad(duration_s, duration_s, 1.0), 0.0) << duration_s;
+    EXPECT_EQ(transitYawOffsetRad(-1.0, duration_s, 1.0), 0.0) << duration_s;
+    EXPECT_EQ(transitYawOffsetRad(duration_s + 1.0, duration_s, 1.0), 0.0) << duration_s;
+    EXPECT_EQ(transitYawOffsetRad(0.5 * duration_s, duration_s, 0.0), 0.0) << duration_s;
+    // Close to the end the heading is close to the stop's (no turn left to make on arrival).
+    const double near_end = transitYawOffsetRad(duration_s - 1e-3, duration_s, 1.0);
+    EXPECT_LT(std::min(near_end, 2.0 * kPi - near_end), 2e-3) << duration_s;
+  }
+  EXPECT_EQ(transitYawOffsetRad(1.0, 0.0, 1.0), 0.0);
+  EXPECT_EQ(transitYawOffsetRad(1.0, 2.0, std::nan("")), 0.0);
+}
+
+TEST(TransitYaw, NeverTurnsFasterThanTheRate) {
+  for (const double duration_s : {1.0, 4.0, 6.2, 6.3, 12.0, 40.0}) {
+    for (const double rate : {0.3, 1.0, 1.5}) {
+      const double dt = 1e-3;
+      for (double t = 0.0; t < duration_s; t += dt) {
+        double d = std::fabs(transitYawOffsetRad(t + dt, duration_s, rate) - transitYawOffsetRad(t, duration_s, rate));
+        d = std::min(d, 2.0 * kPi - d);  // across the wrap at 2 pi
+        ASSERT_LE(d, rate * dt * (1.0 + 1e-9) + 1e-12) << duration_s << " " << rate << " " << t;
+      }
+    }
+  }
+}
+
+TEST(TransitYaw, ALongLegLooksAllRoundAShortOneOutAndBack) {
+  // 20 s at 1 rad/s: 3 whole turns, every heading passed.
+  bool seen[36] = {};
+  for (double t = 0.0; t < 20.0; t += 0.01) {
+    const double o = transitYawOffsetRad(t, 20.0, 1.0);
+    ASSERT_GE(o, 0.0);
+    ASSERT_LT(o, 2.0 * kPi);
+    seen[static_cast<int>(o / (2.0 * kPi) * 36.0)] = true;
+  }
+  for (int b = 0; b < 36; ++b) EXPECT_TRUE(seen[b]) << b;
+  // 3 s: out to 1.5 rad at mid-leg, the same way back.
+  EXPECT_NEAR(transitYawOffsetRad(1.5, 3.0, 1.0), 1.5, 1e-12);
+  EXPECT_NEAR(transitYawOffsetRad(1.0, 3.0, 1.0), transitYawOffsetRad(2.0, 3.0, 1.0), 1e-12);
+}
+
 }  // namespace gatsbi::motion

@@ -13,7 +13,8 @@ namespace {
 namespace mav = gatsbi::mavlink;
 
 // One straight 20 m leg along +x from where the vehicle is; blocked once the vehicle is 4 m along
-// it (when `block`); after that (or after the leg) nothing is left.
+// it (when `block`); after that (or after the leg) nothing is left. With `turn` the leg is done
+// only once the vehicle faces its stop's heading (east).
 class StraightLegSource final : public mission::LegSource {
  public:
   explicit StraightLegSource(bool block, Eigen::Vector3d along_m = Eigen::Vector3d(20.0, 0.0, 0.0)) : block_(block), along_m_(along_m) {}
@@ -28,6 +29,7 @@ class StraightLegSource final : public mission::LegSource {
     out.stop = mission::Stop{};
     out.stop.position_enu_m = out.points_enu_m[1];
     out.stop.capture = false;
+    out.stop.turn = turn_;
     return mission::LegRequest::kLeg;
   }
   void onCapture(const mission::CaptureReport&) override {}
@@ -37,6 +39,7 @@ class StraightLegSource final : public mission::LegSource {
   }
   bool legBlocked() const override { return block_ && aborts_ == 0 && handed_ && here_.x() - start_.x() >= 4.0; }
 
+  bool turn_ = false;
   int aborts_ = 0;
   Eigen::Vector3d start_ = Eigen::Vector3d::Zero(), here_ = Eigen::Vector3d::Zero(), aborted_at_ = Eigen::Vector3d::Zero();
 
@@ -58,7 +61,7 @@ struct End {
 // Steps the emulator, the link and the mission (2 m/s, 1 m/s^2, the leg source's legs) until the
 // mission is done or aborted, or 120 s pass; `each(ap, link, mission)` runs every step.
 template <class Each>
-End flyUntilEnd(StraightLegSource& source, Each each) {
+End flyUntilEnd(StraightLegSource& source, Each each, double transit_yaw_rate_rad_s = 0.0) {
   sim::PipeByteStreamPair pipe(16384);
   AutopilotConfig ac;
   AutopilotEmulator ap(pipe.a(), ac);
@@ -68,6 +71,7 @@ End flyUntilEnd(StraightLegSource& source, Each each) {
   mc.legs = &source;
   mc.max_speed_m_s = 2.0;
   mc.max_accel_m_s2 = 1.0;
+  mc.transit_yaw_rate_rad_s = transit_yaw_rate_rad_s;
   firmware::WaypointMission mission(mc, link, nullptr, false);
   exec::TimeUs now = 0;
   for (int i = 0; i < 100 * 120 && mission.phase() != firmware::MissionPhase::kDone && mission.phase() != firmware::MissionPhase::kAborted;
@@ -146,6 +150,47 @@ TEST(MissionExecutive, EndsTheMissionWhenTheVehicleIsDisarmedInFlight) {
   EXPECT_EQ(at_disarm, firmware::MissionPhase::kFly);
   EXPECT_EQ(end.phase, firmware::MissionPhase::kAborted);
   EXPECT_EQ(end.touchdowns, 0u);
+}
+
+// The heading the vehicle held over a 20 m leg flown with a transit turn, and on arrival.
+struct Headings {
+  double widest_rad = 0.0;   // largest |heading| while 1-19 m along (the stop's heading is 0)
+  double arrival_rad = 0.0;  // |heading| when the leg was done
+  bool done = false;
+};
+
+Headings headingsOverTheLeg(double transit_yaw_rate_rad_s) {
+  StraightLegSource source(false);
+  source.turn_ = true;
+  Headings h;
+  std::uint64_t completed = 0;
+  const End end = flyUntilEnd(
+      source,
+      [&](AutopilotEmulator& ap, mav::AutopilotLink&, firmware::WaypointMission& m) {
+        const double along = ap.positionEnu().x() - source.start_.x();
+        if (source.start_.z() > 0.0 && along > 1.0 && along < 19.0) h.widest_rad = std::max(h.widest_rad, std::fabs(ap.yawEnu()));
+        if (m.counters().legs_completed > completed) {
+          completed = m.counters().legs_completed;
+          h.arrival_rad = std::fabs(ap.yawEnu());
+          h.done = true;
+        }
+      },
+      transit_yaw_rate_rad_s);
+  EXPECT_EQ(end.phase, firmware::MissionPhase::kDone);
+  return h;
+}
+
+TEST(MissionExecutive, TurnsRoundWhileItFliesALegAndFacesTheStopOnArrival) {
+  // Held: east all the way (the emulator's yaw is ENU, east 0).
+  const Headings held = headingsOverTheLeg(0.0);
+  ASSERT_TRUE(held.done);
+  EXPECT_LT(held.widest_rad, 0.05);
+  // 1 rad/s over a leg of about 12 s: a whole turn, so every heading, and east again at the stop
+  // (within the executive's default heading tolerance, 0.035 rad).
+  const Headings turning = headingsOverTheLeg(1.0);
+  ASSERT_TRUE(turning.done);
+  EXPECT_GT(turning.widest_rad, 3.0);
+  EXPECT_LT(turning.arrival_rad, 0.035);
 }
 
 }  // namespace
