@@ -391,6 +391,7 @@ void WaypointMission::startLeg(exec::TimeUs now_us) {
   leg_active_ = true;
   leg_start_us_ = now_us;
   yaw_enu_rad_ = leg_.stop.yaw_enu_rad;
+  transit_turn_sign_ = -transit_turn_sign_;
   ++counters_.legs;
   if (config_.gimbal && leg_.stop.capture) (void)link_.pointGimbal(leg_.stop.gimbal_pitch_rad);
 }
@@ -429,8 +430,8 @@ void WaypointMission::flyLeg(exec::TimeUs now_us) {
   const double t_s = static_cast<double>(now_us - leg_start_us_) * 1e-6;
   const motion::TrajectorySample s = trajectory_.sample(t_s);
   carrot_enu_m_ = {s.p_m.x, s.p_m.y, s.p_m.z};
-  const double yaw_sp =
-      wrapAngle(yaw_enu_rad_ + motion::transitYawOffsetRad(t_s, trajectory_.durationS(), config_.transit_yaw_rate_rad_s));
+  const double yaw_sp = wrapAngle(
+      yaw_enu_rad_ + transit_turn_sign_ * motion::transitYawOffsetRad(t_s, trajectory_.durationS(), config_.transit_yaw_rate_rad_s));
   link_.setSetpoint({carrot_enu_m_, {s.v_m_s.x, s.v_m_s.y, s.v_m_s.z}, yaw_sp});
   if (!s.finished) return;
   const Vec3 stop{leg_.stop.position_enu_m.x(), leg_.stop.position_enu_m.y(), leg_.stop.position_enu_m.z()};

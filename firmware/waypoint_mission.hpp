@@ -157,6 +157,7 @@ class WaypointMission {
   motion::Trajectory trajectory_{mission::kMaxLegPoints};
   bool leg_active_ = false;
   exec::TimeUs leg_start_us_ = 0;
+  double transit_turn_sign_ = -1.0;  // the transit turn's way: flipped at every leg (the first turns left)
   MissionPhase lost_in_ = MissionPhase::kIdle;
   std::int32_t capture_index_ = 0;
   bool land_here_ = false;

@@ -74,7 +74,8 @@ class Trajectory {
 // stop's heading at the autopilot's own rate on arrival (a jump of up to half a turn) instead left
 // 11 infrastructure voxels in silo's map that the scene does not have and 79 legs without a path
 // (the smooth turn: 1 and 2). 0 at both ends, before the start, after the end, and for a rate or
-// duration <= 0.
+// duration <= 0. The mission executive turns the other way on every other leg (the offset negated),
+// so that a tilted LiDAR's raised side sweeps both sides of the heading on short legs.
 double transitYawOffsetRad(double t_s, double duration_s, double max_rate_rad_s);
 
 }  // namespace gatsbi::motion

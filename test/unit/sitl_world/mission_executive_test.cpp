@@ -14,18 +14,19 @@ namespace mav = gatsbi::mavlink;
 
 // One straight 20 m leg along +x from where the vehicle is; blocked once the vehicle is 4 m along
 // it (when `block`); after that (or after the leg) nothing is left. With `turn` the leg is done
-// only once the vehicle faces its stop's heading (east).
+// only once the vehicle faces its stop's heading (east); with legs_ = n it hands n legs, there and
+// back.
 class StraightLegSource final : public mission::LegSource {
  public:
   explicit StraightLegSource(bool block, Eigen::Vector3d along_m = Eigen::Vector3d(20.0, 0.0, 0.0)) : block_(block), along_m_(along_m) {}
   void observe(const mission::VehicleView& v) override { here_ = v.position_enu_m; }
   mission::LegRequest nextLeg(const mission::VehicleView& v, mission::Leg& out) override {
-    if (handed_) return mission::LegRequest::kFinished;
+    if (handed_n_ >= legs_) return mission::LegRequest::kFinished;
     handed_ = true;
     start_ = v.position_enu_m;
     out.point_count = 0;
     out.push(start_);
-    out.push(start_ + along_m_);
+    out.push(start_ + (handed_n_++ % 2 == 0 ? along_m_ : Eigen::Vector3d(-along_m_)));
     out.stop = mission::Stop{};
     out.stop.position_enu_m = out.points_enu_m[1];
     out.stop.capture = false;
@@ -40,6 +41,8 @@ class StraightLegSource final : public mission::LegSource {
   bool legBlocked() const override { return block_ && aborts_ == 0 && handed_ && here_.x() - start_.x() >= 4.0; }
 
   bool turn_ = false;
+  int legs_ = 1;
+  int handed_n_ = 0;
   int aborts_ = 0;
   Eigen::Vector3d start_ = Eigen::Vector3d::Zero(), here_ = Eigen::Vector3d::Zero(), aborted_at_ = Eigen::Vector3d::Zero();
 
@@ -191,6 +194,30 @@ TEST(MissionExecutive, TurnsRoundWhileItFliesALegAndFacesTheStopOnArrival) {
   ASSERT_TRUE(turning.done);
   EXPECT_GT(turning.widest_rad, 3.0);
   EXPECT_LT(turning.arrival_rad, 0.035);
+}
+
+TEST(MissionExecutive, TurnsTheOtherWayOnTheNextLeg) {
+  // Two 3 m legs, there and back (about 3.5 s each: out and back, up to 1.7 rad at 1 rad/s). The
+  // first turns left (the heading grows), the second right, so that a tilted LiDAR's raised side
+  // sweeps both sides of the heading.
+  StraightLegSource source(false, Eigen::Vector3d(3.0, 0.0, 0.0));
+  source.turn_ = true;
+  source.legs_ = 2;
+  double most[2] = {-10.0, -10.0}, least[2] = {10.0, 10.0};
+  const End end = flyUntilEnd(
+      source,
+      [&](AutopilotEmulator& ap, mav::AutopilotLink&, firmware::WaypointMission& m) {
+        if (source.handed_n_ == 0 || m.phase() != firmware::MissionPhase::kFly) return;
+        const int leg = source.handed_n_ - 1;
+        most[leg] = std::max(most[leg], ap.yawEnu());
+        least[leg] = std::min(least[leg], ap.yawEnu());
+      },
+      1.0);
+  EXPECT_EQ(end.phase, firmware::MissionPhase::kDone);
+  EXPECT_GT(most[0], 1.0);
+  EXPECT_GT(least[0], -0.05);
+  EXPECT_LT(least[1], -1.0);
+  EXPECT_LT(most[1], 0.05);
 }
 
 }  // namespace
