@@ -223,8 +223,8 @@ constexpr std::array kSchema{
     floatParam(GATSBI_PARAM(mission, capture_settle_s), "s", 0.3, 0.0, 10.0,
                "Time the vehicle holds at a viewpoint (gimbal and attitude settle) before the picture."),
     floatParam(GATSBI_PARAM(mission, transit_yaw_rate_deg_s), "deg/s", 0.0, 0.0, 90.0,
-               "While it flies a leg the vehicle turns about its vertical axis at up to this rate and faces the stop's "
-               "heading again on arrival, so that a LiDAR tilted on its mount (lidar.mount_pitch_deg) scans up and down "
+               "While it flies a leg the vehicle turns about its vertical axis at up to this rate (left and right on "
+               "alternate legs) and faces the stop's heading again on arrival, so that a LiDAR tilted on its mount (lidar.mount_pitch_deg) scans up and down "
                "all round (0: it holds the stop's heading the whole leg). The autopilot's yaw rate limit must allow it."),
     floatParam(GATSBI_PARAM(mission, geofence_radius_m), "m", 100.0, 5.0, 5000.0,
                "The vehicle stays within this horizontal distance of home (planning bounds)."),
