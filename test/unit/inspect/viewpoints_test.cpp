@@ -264,13 +264,11 @@ TEST(CandidatesSpecial, TheGroundsVoxelLayerKeepsItsClearanceBeforeItIsMapped) {
     EXPECT_GT(g.keptPairCount(), 0u);
     double z_min = 1e9;
     for (const ViewPair& p : g.pairs()) z_min = std::min(z_min, g.positionEnuM(p.position).z());
-    return std::make_pair(z_min, cfg.clearance_m);
+    return z_min;
   };
-  const auto [z_on, clearance] = lowest(true);
-  const auto [z_off, unused] = lowest(false);
-  (void)unused;
-  EXPECT_GE(z_on, 2.0 + clearance);
-  EXPECT_LT(z_off, 2.0 + clearance);
+  const double clearance = wallConfig(1.0, 6).clearance_m;
+  EXPECT_GE(lowest(true), 2.0 + clearance);
+  EXPECT_LT(lowest(false), 2.0 + clearance);
 }
 
 TEST(CandidatesSpecial, UpFacingCameraCannotSeeAWallAboveTheGround) {

@@ -22,7 +22,6 @@ class StraightLegSource final : public mission::LegSource {
   void observe(const mission::VehicleView& v) override { here_ = v.position_enu_m; }
   mission::LegRequest nextLeg(const mission::VehicleView& v, mission::Leg& out) override {
     if (handed_n_ >= legs_) return mission::LegRequest::kFinished;
-    handed_ = true;
     start_ = v.position_enu_m;
     out.point_count = 0;
     out.push(start_);
@@ -38,7 +37,7 @@ class StraightLegSource final : public mission::LegSource {
     ++aborts_;
     aborted_at_ = v.position_enu_m;
   }
-  bool legBlocked() const override { return block_ && aborts_ == 0 && handed_ && here_.x() - start_.x() >= 4.0; }
+  bool legBlocked() const override { return block_ && aborts_ == 0 && handed_n_ > 0 && here_.x() - start_.x() >= 4.0; }
 
   bool turn_ = false;
   int legs_ = 1;
@@ -49,7 +48,6 @@ class StraightLegSource final : public mission::LegSource {
  private:
   bool block_;
   Eigen::Vector3d along_m_;
-  bool handed_ = false;
 };
 
 // What a flight ended with.
