@@ -393,7 +393,6 @@ bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, Lattice lattice) {
   const std::size_t n = enumerateCells(fc.ref, false, lattice);
   fc.cells += static_cast<std::int32_t>(n);
   if (n == 0) return true;
-  bool squeezed = false;
   const Eigen::Vector3d centre = faceCentre(fc.ref, res_m_);
   const Eigen::Vector3d ideal = centre + faceNormal(fc.ref.face) * (0.5 * (config_.view.min_m + config_.view.max_m));
 
@@ -408,7 +407,6 @@ bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, Lattice lattice) {
     }
     if (!clearanceOk(p)) {
       ++counters_.clearance_failed;
-      squeezed = squeezed || positions_[static_cast<std::size_t>(p)].clearance == kClearanceSqueezed;
       return -1;
     }
     if (!lineOfSight(fc.ref, cell.q_m)) {
@@ -462,7 +460,16 @@ bool ViewpointGenerator::candidatesOnLattice(std::size_t fi, Lattice lattice) {
     if (!pick(ci, p)) return false;
     have_first = true;
   }
-  if (!have_first) return squeezed;
+  if (!have_first) {
+    // Every cell failed. A finer lattice may help if one failed the clearance on mapped surfaces
+    // only; after the polar samples (the last lattice) nobody asks.
+    if (lattice == Lattice::kPolar) return false;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t p = lookupPosition(cells_[i].key);
+      if (p >= 0 && squeezedAt(p)) return true;
+    }
+    return false;
+  }
   // Farthest-point sampling over the rest, with a lazy max-heap: keys only go stale downwards
   // (mind2 only shrinks), so a popped entry whose key equals its cell's mind2 is the true maximum.
   heap_.clear();
@@ -899,18 +906,26 @@ bool ViewpointGenerator::clearanceOk(std::int32_t position) {
     } else if (!config_.half_voxel_fallback && !polar_on_) {
       pos.clearance = kClearanceBlocked;  // only the fallback asks why
     } else {
-      // Why not: unmapped space in the ball (the first unknown voxel ends the walk), or only
-      // mapped surfaces (a squeeze, which the half-voxel fallback may get around).
-      bool unknown = false;
-      const bool inside = map::forEachVoxelInBall(q, config_.clearance_m, res_m_, [&](map::VoxelIndex v) {
-        charge(1);
-        unknown = map_->label(v) == map::Label::kUnknown;
-        return !unknown;
-      });
-      pos.clearance = unknown || !inside ? kClearanceUnknown : kClearanceSqueezed;
+      pos.clearance = kClearanceNotAsked;  // squeezedAt asks why if a face needs to know
     }
   }
   return pos.clearance == kClearanceFree;
+}
+
+bool ViewpointGenerator::squeezedAt(std::int32_t position) {
+  CandidatePosition& pos = positions_[static_cast<std::size_t>(position)];
+  if (pos.clearance == kClearanceNotAsked) {
+    // Why not: unmapped space in the ball (the first unknown voxel ends the walk), or only mapped
+    // surfaces (a squeeze, which the half-voxel fallback may get around).
+    bool unknown = false;
+    const bool inside = map::forEachVoxelInBall(pos.q_m, config_.clearance_m, res_m_, [&](map::VoxelIndex v) {
+      charge(1);
+      unknown = map_->label(v) == map::Label::kUnknown;
+      return !unknown;
+    });
+    pos.clearance = unknown || !inside ? kClearanceUnknown : kClearanceSqueezed;
+  }
+  return pos.clearance == kClearanceSqueezed;
 }
 
 bool ViewpointGenerator::lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m) {

@@ -267,7 +267,8 @@ struct ViewPair {
 // CandidatePosition::clearance: not tested yet; known free with clearance; not, with unmapped
 // space in the ball (or the ball leaves the map); not, only mapped surfaces in the ball (a squeeze).
 inline constexpr std::uint8_t kClearanceUntested = 0, kClearanceFree = 1, kClearanceUnknown = 2, kClearanceSqueezed = 3,
-                                 kClearanceBlocked = 4;  // not free, why not left unasked (no fallback)
+                                 kClearanceBlocked = 4,   // not free, why not left unasked (no fallback)
+                                 kClearanceNotAsked = 5;  // not free, why not asked when a face needs it (squeezedAt)
 
 struct CandidatePosition {
   map::VoxelIndex index;
@@ -442,6 +443,10 @@ class ViewpointGenerator {
   // (ground_layer_occupied) or the ground plane itself.
   double groundFloorZ() const;
   bool clearanceOk(std::int32_t position);
+  // A position not free for mapped surfaces only (kClearanceSqueezed), asked once a face found no
+  // candidate and a finer lattice may follow: most positions that fail the clearance belong to faces
+  // that keep another, or to polar samples (the last lattice), and asking each cost twice the test.
+  bool squeezedAt(std::int32_t position);
   bool lineOfSight(const FaceRef& face, const Eigen::Vector3d& q_m);
   bool fovOk(const CameraPose& pose, std::int32_t position, std::int32_t face) const;
   double positionMarginRad(double distance_m) const;        // asin(margin_position_m / distance)
