@@ -779,8 +779,8 @@ void InspectionPlanner::stepTourLeg(exec::Budget& budget) {
 }
 
 void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
-  while (tour_next_ < tour_.size() && !stopStillUseful(tour_[tour_next_])) {
-    ++counters_.viewpoints_skipped;
+  while (tour_next_ < tour_.size() && (tour_[tour_next_].deferred || !stopStillUseful(tour_[tour_next_]))) {
+    if (!tour_[tour_next_].deferred) ++counters_.viewpoints_skipped;
     ++tour_next_;
   }
   if (tour_next_ >= tour_.size()) return;
@@ -812,8 +812,24 @@ void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
     blacklistPosition(s.key, s.position_enu_m, motion::noPathFound(counters_.last_leg_failure));
     ++counters_.blacklisted;
   }
+  if (motion::noPathFound(counters_.last_leg_failure)) deferStopsLike(s);
   if (stuck_count_ >= settings_.stuck_failures && planRetreat()) {
     tour_next_ = tour_.size();  // replan from where the retreat ends
+  }
+}
+
+void InspectionPlanner::deferStopsLike(const TourStop& failed) {
+  constexpr double kSamePositionM = 1e-6;
+  const bool polar = inspect::isPolarKey(failed.key);
+  for (std::size_t i = tour_next_; i < tour_.size(); ++i) {
+    TourStop& t = tour_[i];
+    if (t.deferred) continue;
+    const double d = (t.position_enu_m - failed.position_enu_m).norm();
+    const bool pocket = polar && inspect::isPolarKey(t.key) && d <= settings_.pocket_radius_m;
+    if (!(d <= kSamePositionM || pocket)) continue;
+    t.deferred = true;
+    ++counters_.stops_deferred;
+    if (pocket) struck_.insert(t.key);
   }
 }
 

@@ -114,6 +114,11 @@ struct PlannerSettings {
   // The second lattice stop in a 4 x 4 x 4-voxel block blacklisted for want of a path takes the
   // block's lattice positions with it (inspect::latticeRegionKey; counted in pockets_blacklisted).
   bool pocket_blocks = true;
+  // After a leg to a polar stop found no path, the tour's later polar stops within this distance
+  // of it are deferred to the next iteration and struck (deferStopsLike; 0: only stops at the very
+  // same position are). 3 m is about the pockets the leaning LiDAR maps: the inside of a silo (its
+  // samples over 5 m of height, 1.5 m across), the gaps behind chemical_plant's pipes (2-3 m).
+  double pocket_radius_m = 3.0;
   // A BN voxel whose planned pictures missed it this many times is given up (0: never).
   std::int32_t max_voxel_misses = 3;
   double retreat_m = 10.0;
@@ -194,6 +199,7 @@ struct PlannerCounters {
   std::uint64_t retreats = 0;             // legs back along the track out of a pocket (stuck_failures)
   std::uint64_t voxels_given_up = 0;      // BN voxels left out after max_voxel_misses missed pictures
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
+  std::uint64_t stops_deferred = 0;       // tour stops left to the next iteration after a leg found no path (deferStopsLike)
   std::uint64_t pockets_blacklisted = 0;  // 4x4x4-voxel blocks whose lattice points all went (two stops there with no path)
   std::uint64_t reversed_legs = 0;        // legs found by the search from the goal after the one from the start found none
   // At the finish, the BN voxels left (uninspectable()) by why: occupied all round; faces only
@@ -287,6 +293,7 @@ class InspectionPlanner final : public LegSource {
     std::int32_t voxel_count = 0;
     inspect::PositionKey key = 0;
     bool observe = false;  // an observation stop: fly there, no picture (its voxels get mapped)
+    bool deferred = false; // left to the next iteration: a leg to it would fail as one just did (deferStopsLike)
   };
 
   void beginIteration(bool frontier);
@@ -301,6 +308,13 @@ class InspectionPlanner final : public LegSource {
   void stepLazy(exec::Budget& budget);
   void stepTourLeg(exec::Budget& budget);
   void serveTourLeg(exec::Budget& budget);  // the next useful stop of the current tour
+  // After a leg to `failed` found no path from here: the tour's later stops at the same position
+  // (another picture from there: the same search from the same start) and, for a polar sample,
+  // its later polar stops within pocket_radius_m (the same pocket: a tilted LiDAR maps free space
+  // inside a silo or behind pipes that no path enters) are deferred to the next iteration, the
+  // polar ones struck as if they had failed once (blameGoal). Before this, silo (scene seed 5) tried
+  // 35 samples inside one silo one after another from one place in 0.35 s, 0.8 s of computation.
+  void deferStopsLike(const TourStop& failed);
   void stepFrontier(exec::Budget& budget);
   void stepHome(exec::Budget& budget);
   void processCaptures(exec::Budget& budget);

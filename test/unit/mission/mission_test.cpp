@@ -526,14 +526,20 @@ TEST(InspectionPlanner, CountsTheInfrastructureQueriesThatFilledTheirScratch) {
   EXPECT_EQ(count(4096), 0u);
 }
 
+// A band of 2.1-2.4 m with no margins: the wall's front faces are inspectable only from their
+// polar samples (core/inspect's CandidatesSpecial test), offered from the first iteration.
+void polarStopsOnly(PlannerSettings& s) {
+  s.candidates.view = inspect::ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
+  s.candidates.margin_distance_m = s.candidates.margin_cone_rad = s.candidates.margin_fov_rad = 0.0;
+  s.candidates.polar_fallback = true;
+  s.defer_polar = false;
+}
+
 TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {
-  // A band of 2.1-2.4 m with no margins: the wall's front faces are inspectable only from their
-  // polar samples (core/inspect's CandidatesSpecial test). Every leg runs out of budget.
+  // Every leg runs out of budget; each stop is tried (no pocket deferral: the next test).
   RetreatRig r([](PlannerSettings& s) {
-    s.candidates.view = inspect::ViewModel::fromDegrees(20.0, 2.1, 2.4, 30.0);
-    s.candidates.margin_distance_m = s.candidates.margin_cone_rad = s.candidates.margin_fov_rad = 0.0;
-    s.candidates.polar_fallback = true;
-    s.defer_polar = false;  // from the first iteration
+    polarStopsOnly(s);
+    s.pocket_radius_m = 0.0;
   });
   r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
   flyUntil(r, [&] { return r.p->counters().blacklisted >= 4 || r.p->counters().retreats > 0; });
@@ -543,6 +549,28 @@ TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {
   EXPECT_EQ(c.blacklisted + c.budget_strikes, c.leg_plan_failures);
   EXPECT_LE(c.blacklisted, c.budget_strikes) << "a polar stop is struck before it is blacklisted";
   EXPECT_EQ(c.retreats, 0u) << "polar failures do not count towards being stuck";
+}
+
+TEST(InspectionPlanner, DefersAFailedPolarStopsNeighboursInsteadOfTryingThemOneByOne) {
+  // Only polar stops, and every leg runs out of budget. A failure defers the tour's later
+  // polar stops within pocket_radius_m (struck, as if each had failed once), so blacklisting the
+  // same number of stops takes fewer failed legs than trying each: once struck, a stop goes on its
+  // first failure.
+  RetreatRig r(polarStopsOnly);
+  r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
+  flyUntil(r, [&] { return r.p->counters().blacklisted >= 6 || r.p->counters().retreats > 0; });
+  const PlannerCounters& c = r.p->counters();
+  ASSERT_GE(c.blacklisted, 6u);
+  EXPECT_GT(c.stops_deferred, 0u);
+  EXPECT_EQ(c.retreats, 0u);
+  RetreatRig each([](PlannerSettings& s) {
+    polarStopsOnly(s);
+    s.pocket_radius_m = 0.0;  // only stops at the failed one's very position
+  });
+  each.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
+  flyUntil(each, [&] { return each.p->counters().blacklisted >= 6 || each.p->counters().retreats > 0; });
+  ASSERT_GE(each.p->counters().blacklisted, 6u);
+  EXPECT_LT(c.leg_plan_failures, each.p->counters().leg_plan_failures);
 }
 
 TEST(InspectionPlanner, BlacklistsABlocksLatticeWhenTwoOfItsStopsFindNoPath) {
