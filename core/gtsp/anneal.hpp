@@ -1,7 +1,7 @@
 #pragma once
-// The annealing schedule Solver and CoverSolver share: how far one solve() call is through its
-// budget (work or time, whichever is further along), and the acceptance temperature that falls
-// geometrically with it. Header-only, no allocation.
+// What Solver and CoverSolver share about their budget: how far one solve() call is through it
+// (work or time, whichever is further along), the acceptance temperature that falls geometrically
+// with it, and the work accounting (SolveMeter). Header-only, no allocation.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -48,6 +48,50 @@ class BudgetProgress {
   exec::TimeUs start_us_ = 0;
   exec::TimeUs span_us_ = 0;
   double progress_ = 0.0;
+};
+
+// One solver's work accounting: units counted as the search does them (add), charged to the
+// budget of the running solve() call every kPollWorkUnits (shouldStop polls), so the same seed and
+// work budget give the same tour; and that call's progress for the annealing schedule.
+class SolveMeter {
+ public:
+  static constexpr std::uint64_t kPollWorkUnits = 2048;
+
+  // At the start of a solve() call, which charges `budget` until end().
+  void begin(exec::Budget& budget) {
+    budget_ = &budget;
+    stop_ = false;
+    progress_.start(budget);
+    begin_work_ = work_;
+    charged_ = work_;
+  }
+  void add(std::uint64_t units) { work_ += units; }
+  // Charges what is not charged yet and reads whether the budget is exhausted.
+  void poll() {
+    if (budget_ == nullptr) return;
+    budget_->charge(work_ - charged_);
+    charged_ = work_;
+    stop_ = budget_->exhausted();
+    progress_.update(*budget_);
+  }
+  bool shouldStop() {
+    if (work_ - charged_ >= kPollWorkUnits) poll();
+    return stop_;
+  }
+  // At the end of the call (after a last poll()): the work it did.
+  std::uint64_t end() {
+    budget_ = nullptr;
+    return work_ - begin_work_;
+  }
+  double temperature(double t0, double end_fraction) const { return progress_.temperature(t0, end_fraction); }
+
+ private:
+  exec::Budget* budget_ = nullptr;
+  std::uint64_t work_ = 0;
+  std::uint64_t charged_ = 0;
+  std::uint64_t begin_work_ = 0;
+  bool stop_ = false;
+  BudgetProgress progress_;
 };
 
 }  // namespace gatsbi::gtsp

@@ -34,18 +34,10 @@ CoverSolver::CoverSolver(const SolverConfig& config)
   tmp_.assign(std::max(n, m) + 1, 0);
 }
 
-void CoverSolver::poll() {
-  if (budget_ == nullptr) return;
-  budget_->charge(work_ - charged_);
-  charged_ = work_;
-  stop_ = budget_->exhausted();
-  progress_.update(*budget_);
-}
-
 double CoverSolver::temperature() const {
   // Solver's schedule: accept_temperature x the mean edge of the best tour, falling
   // geometrically to accept_temperature_end of it as the budget runs out.
-  return progress_.temperature(config_.accept_temperature * best_cost_ / best_len_, config_.accept_temperature_end);
+  return meter_.temperature(config_.accept_temperature * best_cost_ / best_len_, config_.accept_temperature_end);
 }
 
 Status CoverSolver::load(const Instance& instance) {
@@ -151,7 +143,7 @@ double CoverSolver::insertion(std::int32_t v, std::int32_t skip, std::int32_t& a
       after = u;
     }
   }
-  work_ += static_cast<std::uint64_t>(len_);
+  meter_.add(static_cast<std::uint64_t>(len_));
   return best;
 }
 
@@ -226,7 +218,7 @@ bool CoverSolver::dropPass() {
     }
     ++i;
   }
-  work_ += static_cast<std::uint64_t>(len_);
+  meter_.add(static_cast<std::uint64_t>(len_));
   return any;
 }
 
@@ -276,7 +268,7 @@ bool CoverSolver::replacePass() {
             }
           }
         }
-        work_ += static_cast<std::uint64_t>(vstart_[static_cast<std::size_t>(w) + 1] - vstart_[static_cast<std::size_t>(w)]);
+        meter_.add(static_cast<std::uint64_t>(vstart_[static_cast<std::size_t>(w) + 1] - vstart_[static_cast<std::size_t>(w)]));
         if (covered != critical) continue;
         ++tried;
         ins = insertion(w, i, after);
@@ -318,7 +310,7 @@ bool CoverSolver::twoOptPass() {
         recomputePrefix();
       }
     }
-    work_ += static_cast<std::uint64_t>(len_);
+    meter_.add(static_cast<std::uint64_t>(len_));
   }
   return any;
 }
@@ -347,7 +339,7 @@ void CoverSolver::perturb() {
     for (std::int32_t t = 0; t < lc; ++t) seq_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(lb + t)];
     for (std::int32_t t = 0; t < lb; ++t) seq_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(t)];
     for (std::int32_t t = 0; t < lb + lc; ++t) pos_[static_cast<std::size_t>(at(s0 + t))] = wrap(s0 + t);
-    work_ += static_cast<std::uint64_t>(lb + lc);
+    meter_.add(static_cast<std::uint64_t>(lb + lc));
     cost_ = recomputeCost();
     return;
   }
@@ -448,15 +440,11 @@ SolveResult CoverSolver::solve(exec::Budget& budget) {
     result.status = Status::kNotLoaded;
     return result;
   }
-  budget_ = &budget;
-  stop_ = false;
-  progress_.start(budget);
-  const std::uint64_t work_at_start = work_;
-  charged_ = work_;
+  meter_.begin(budget);
   const bool had_tour = has_tour_;
   const double best_at_start = best_cost_;
   if (!has_tour_) seed({}, true);  // construction: the start, repaired
-  poll();
+  meter_.poll();
   localSearch();
   if (cost_ < best_cost_ - eps_) saveBest();
   if (cost_ < acc_cost_ - eps_) {
@@ -489,15 +477,14 @@ SolveResult CoverSolver::solve(exec::Budget& budget) {
       cost_ = acc_cost_;
     }
   }
-  poll();
+  meter_.poll();
   exportBest();
   result.cost = bestCost();
   result.status = result.cost == kInfiniteCost ? Status::kNoFiniteTour : Status::kOk;
   result.tour = bestTour();
   result.iterations = iterations_;
-  result.work_used = work_ - work_at_start;
+  result.work_used = meter_.end();
   result.improved = !had_tour || best_cost_ < best_at_start - eps_;
-  budget_ = nullptr;
   return result;
 }
 

@@ -26,7 +26,7 @@ namespace gatsbi::gtsp {
 
 class CoverSolver final : public TourSolver {
  public:
-  static constexpr std::uint64_t kPollWorkUnits = 2048;
+  static constexpr std::uint64_t kPollWorkUnits = SolveMeter::kPollWorkUnits;
 
   explicit CoverSolver(const SolverConfig& config);
   Status load(const Instance& instance) override;
@@ -44,11 +44,7 @@ class CoverSolver final : public TourSolver {
   double d(std::int32_t a, std::int32_t b) const { return d_[static_cast<std::size_t>(a) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(b)]; }
   std::int32_t wrap(std::int32_t p) const { return p < 0 ? p + len_ : (p >= len_ ? p - len_ : p); }
   std::int32_t at(std::int32_t p) const { return seq_[static_cast<std::size_t>(wrap(p))]; }
-  bool shouldStop() {
-    if (work_ - charged_ >= kPollWorkUnits) poll();
-    return stop_;
-  }
-  void poll();
+  bool shouldStop() { return meter_.shouldStop(); }
   double recomputeCost() const;
   void recomputePrefix();
   double insertion(std::int32_t v, std::int32_t skip, std::int32_t& after);
@@ -103,13 +99,8 @@ class CoverSolver final : public TourSolver {
   std::vector<double> bwd_;
   std::vector<std::int32_t> tmp_;
 
-  exec::Budget* budget_ = nullptr;
-  std::uint64_t work_ = 0;
-  std::uint64_t charged_ = 0;
-  bool stop_ = false;
+  SolveMeter meter_;  // as in Solver: budget accounting and the call's progress (annealing)
   std::uint64_t iterations_ = 0;
-  // Annealing as in Solver: the fraction of this call's budget used.
-  BudgetProgress progress_;  // this solve() call's share of its budget (annealing)
   double temperature() const;
 };
 

@@ -43,18 +43,10 @@ Solver::Solver(const SolverConfig& config)
   row_buf_.assign(n, 0.0);
 }
 
-void Solver::poll() {
-  if (budget_ == nullptr) return;
-  budget_->charge(work_ - charged_);
-  charged_ = work_;
-  stop_ = budget_->exhausted();
-  progress_.update(*budget_);
-}
-
 double Solver::temperature() const {
   // Anneal: the configured start temperature while the budget is fresh, falling geometrically to
   // accept_temperature_end of it as the budget runs out (long budgets explore, the end exploits).
-  return progress_.temperature(config_.accept_temperature * best_cost_ / m_, config_.accept_temperature_end);
+  return meter_.temperature(config_.accept_temperature * best_cost_ / m_, config_.accept_temperature_end);
 }
 
 Status Solver::load(const Instance& instance) {
@@ -254,7 +246,7 @@ double Solver::insertionAt(std::int32_t c, std::int32_t u, std::int32_t w, std::
       }
     }
   }
-  work_ += static_cast<std::uint64_t>(e - b) + 1;
+  meter_.add(static_cast<std::uint64_t>(e - b) + 1);
   return best;
 }
 
@@ -446,7 +438,7 @@ bool Solver::tryTwoOpt(std::int32_t c) {
       }
     }
   }
-  work_ += static_cast<std::uint64_t>(k_) * 8;
+  meter_.add(static_cast<std::uint64_t>(k_) * 8);
   if (best_s < 0) return false;
   pushAround(best_s);
   pushAround(best_s + best_len - 1);
@@ -496,7 +488,7 @@ bool Solver::tryOrOpt(std::int32_t c) {
       }
     }
   }
-  work_ += static_cast<std::uint64_t>(k_) * 24;
+  meter_.add(static_cast<std::uint64_t>(k_) * 24);
   if (best_after_cluster < 0) return false;
   std::int32_t seg_clusters[3];
   for (std::int32_t t = 0; t < best_seg; ++t) seg_clusters[t] = order_[static_cast<std::size_t>(wrap(p + t))];
@@ -553,7 +545,7 @@ bool Solver::clusterOptimise() {
           }
         }
       }
-      work_ += static_cast<std::uint64_t>((ye - yb) * (clusterEnd(prev) - clusterBegin(prev)));
+      meter_.add(static_cast<std::uint64_t>((ye - yb) * (clusterEnd(prev) - clusterBegin(prev))));
       prev = ct;
     }
     std::int32_t best_last = -1;
@@ -656,7 +648,7 @@ void Solver::removeClusters(std::int32_t kind) {
   }
   len_ = w;
   rebuildPositions();
-  work_ += static_cast<std::uint64_t>(m_);
+  meter_.add(static_cast<std::uint64_t>(m_));
   for (std::int32_t i = count - 1; i > 0; --i) std::swap(removed_[static_cast<std::size_t>(i)], removed_[static_cast<std::size_t>(rng_.below(i + 1))]);
   for (std::int32_t i = 0; i < count; ++i) {
     const std::int32_t c = removed_[static_cast<std::size_t>(i)];
@@ -682,7 +674,7 @@ void Solver::doubleBridge() {
   pushAround(s0 + lc);
   pushAround(s0 + lb + lc);
   for (std::int32_t t = 0; t < lb + lc; t += 4) push(order_[static_cast<std::size_t>(wrap(s0 + t))]);
-  work_ += static_cast<std::uint64_t>(lb + lc);
+  meter_.add(static_cast<std::uint64_t>(lb + lc));
   cost_ = recomputeCost();
   recomputePrefix();
 }
@@ -776,15 +768,11 @@ SolveResult Solver::solve(exec::Budget& budget) {
     result.status = Status::kNotLoaded;
     return result;
   }
-  budget_ = &budget;
-  stop_ = false;
-  progress_.start(budget);
-  const std::uint64_t work_at_start = work_;
-  charged_ = work_;
+  meter_.begin(budget);
   const bool had_tour = has_tour_;
   const double best_at_start = best_cost_;
   if (!has_tour_) construct();
-  poll();
+  meter_.poll();
   if (m_ >= 3) {
     localSearch();
     cost_ = recomputeCost();
@@ -858,15 +846,14 @@ SolveResult Solver::solve(exec::Budget& budget) {
       }
     }
   }
-  poll();
+  meter_.poll();
   exportBest();
   result.cost = bestCost();
   result.status = result.cost == kInfiniteCost ? Status::kNoFiniteTour : Status::kOk;
   result.tour = bestTour();
   result.iterations = iterations_;
-  result.work_used = work_ - work_at_start;
+  result.work_used = meter_.end();
   result.improved = !had_tour || best_cost_ < best_at_start - eps_;
-  budget_ = nullptr;
   return result;
 }
 

@@ -75,7 +75,7 @@ struct SolveResult {
 
 class Solver final : public TourSolver {
  public:
-  static constexpr std::uint64_t kPollWorkUnits = 2048;
+  static constexpr std::uint64_t kPollWorkUnits = SolveMeter::kPollWorkUnits;
 
   explicit Solver(const SolverConfig& config);
 
@@ -106,11 +106,7 @@ class Solver final : public TourSolver {
   std::int32_t clusterEnd(std::int32_t c) const { return cstart_[static_cast<std::size_t>(c) + 1]; }
   const std::int32_t* neighbours(std::int32_t c) const { return nbr_.data() + static_cast<std::size_t>(c) * static_cast<std::size_t>(k_); }
 
-  bool shouldStop() {
-    if (work_ - charged_ >= kPollWorkUnits) poll();
-    return stop_;
-  }
-  void poll();
+  bool shouldStop() { return meter_.shouldStop(); }
   double temperature() const;
 
   void buildNeighbours();
@@ -199,12 +195,7 @@ class Solver final : public TourSolver {
   std::vector<double> cdist_;
   std::vector<double> row_buf_;  // one instance row, streamed in by load()
 
-  // Budget accounting.
-  exec::Budget* budget_ = nullptr;
-  std::uint64_t work_ = 0;
-  std::uint64_t charged_ = 0;
-  bool stop_ = false;
-  BudgetProgress progress_;  // this solve() call's share of its budget (annealing)
+  SolveMeter meter_;  // budget accounting and this solve() call's progress (annealing)
   std::uint64_t iterations_ = 0;
   std::uint64_t since_best_ = 0;
   std::uint64_t since_restart_ = 0;
