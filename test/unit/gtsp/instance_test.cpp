@@ -135,6 +135,34 @@ TEST(GtspInstance, ValidateNamesEmptyAndUnreachableClusters) {
   EXPECT_EQ(inst.problemCluster(), 1);
 }
 
+TEST(GtspInstance, ValidateNamesACoveringClusterNothingEntersOrLeaves) {
+  Instance inst(cap(4, 4));
+  inst.reset(ClusterModel::kCovering);
+  const ClusterId c01[] = {0, 1};
+  const ClusterId c1[] = {1};
+  const ClusterId c2[] = {2};
+  ASSERT_EQ(inst.addCoveringVertex(c01, Point3{0, 0, 0}), Status::kOk);
+  ASSERT_EQ(inst.addCoveringVertex(c1, Point3{1, 0, 0}), Status::kOk);
+  ASSERT_EQ(inst.addCoveringVertex(c2, Point3{2, 0, 0}), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kOk);
+  // Nothing enters vertex 1, but cluster 1 is entered through vertex 0.
+  ASSERT_EQ(inst.setCost(0, 1, kInfiniteCost), Status::kOk);
+  ASSERT_EQ(inst.setCost(2, 1, kInfiniteCost), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kOk);
+  // Nothing enters vertex 2, the only member of cluster 2.
+  ASSERT_EQ(inst.setCost(0, 1, 1.0), Status::kOk);
+  ASSERT_EQ(inst.setCost(0, 2, kInfiniteCost), Status::kOk);
+  ASSERT_EQ(inst.setCost(1, 2, kInfiniteCost), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kUnreachableCluster);
+  EXPECT_EQ(inst.problemCluster(), 2);
+  // Entered again; then nothing leaves it.
+  ASSERT_EQ(inst.setCost(1, 2, 1.0), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kOk);
+  ASSERT_EQ(inst.setCost(2, 0, kInfiniteCost), Status::kOk);
+  EXPECT_EQ(inst.validate(), Status::kUnreachableCluster);
+  EXPECT_EQ(inst.problemCluster(), 2);
+}
+
 TEST(GtspInstance, CoveringToursMustCoverEveryCluster) {
   Instance inst(cap(4, 4));
   inst.reset(ClusterModel::kCovering);
