@@ -24,6 +24,7 @@
 
 #include "core/map/semantic_map.hpp"
 #include "drivers/linux/monotonic_clock.hpp"
+#include "test/unit/map/map_test_util.hpp"  // the box scenes and their ray caster, shared with the map tests
 #include "tools/bench/bench.hpp"
 
 namespace gatsbi::bench {
@@ -49,10 +50,7 @@ constexpr int kAzimuthSteps = 1800;
 constexpr double kMaxRangeM = 100.0;
 constexpr double kNoReturnM = 130.0;
 
-struct SceneBox {
-  Eigen::Vector3d lo, hi;
-  bool infrastructure;
-};
+using map::test::SceneBox;
 
 // A 90 m three-span bridge: deck 10 m wide at 10-11.5 m, four piers, ground at z = 0, and two
 // obstacle boxes (a building and a tree stand-in) near it.
@@ -63,36 +61,6 @@ std::vector<SceneBox> bridgeScene() {
   s.push_back({{-20, 25, 0}, {-5, 40, 12}, false});
   s.push_back({{15, -30, 0}, {19, -26, 8}, false});
   return s;
-}
-
-// Distance along a unit ray to the first surface, or +inf.
-double castRay(const std::vector<SceneBox>& scene, const Eigen::Vector3d& o, const Eigen::Vector3d& d, bool& infra) {
-  double best = std::numeric_limits<double>::infinity();
-  infra = false;
-  if (d.z() < 0) {
-    const double t = -o.z() / d.z();
-    if (t > 0) best = t;
-  }
-  for (const SceneBox& b : scene) {
-    double t0 = 0, t1 = best;
-    bool hit = true;
-    for (int a = 0; a < 3 && hit; ++a) {
-      if (std::fabs(d[a]) < 1e-12) {
-        hit = o[a] >= b.lo[a] && o[a] <= b.hi[a];
-        continue;
-      }
-      double ta = (b.lo[a] - o[a]) / d[a], tb = (b.hi[a] - o[a]) / d[a];
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta);
-      t1 = std::min(t1, tb);
-      hit = t0 <= t1;
-    }
-    if (hit && t0 > 0 && t0 < best) {
-      best = t0;
-      infra = b.infrastructure;
-    }
-  }
-  return best;
 }
 
 struct Revolution {
@@ -119,7 +87,7 @@ std::vector<Revolution> makeRevolutions() {
           const double el = (-15.0 + 2.0 * l) * kPi / 180.0;
           const Eigen::Vector3d d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
           bool infra = false;
-          double t = castRay(scene, rev.origin, d, infra);
+          double t = map::test::castRay(scene, true, rev.origin, d, infra);
           if (!std::isfinite(t)) t = kNoReturnM;
           const Eigen::Vector3d pt = rev.origin + t * d;
           rev.points.emplace_back(pt.cast<float>());
