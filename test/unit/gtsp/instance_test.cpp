@@ -106,6 +106,26 @@ TEST(GtspInstance, VisitCostIsPaidOncePerVisitedVertexAndStaysSymmetric) {
   EXPECT_DOUBLE_EQ(inst.visitCost(), 0.0);
 }
 
+TEST(GtspInstance, VisitCostKeepsAnAsymmetricInstanceCounted) {
+  Instance inst(cap(8, 4));
+  VertexId a = kNoVertex, b = kNoVertex, c = kNoVertex;
+  ASSERT_EQ(inst.addVertex(0, Point3{0, 0, 0}, &a), Status::kOk);
+  ASSERT_EQ(inst.addVertex(1, Point3{3, 0, 0}, &b), Status::kOk);
+  ASSERT_EQ(inst.addVertex(2, Point3{3, 4, 0}, &c), Status::kOk);
+  ASSERT_EQ(inst.setCost(a, b, 7.0), Status::kOk);  // b -> a stays 3
+  ASSERT_FALSE(inst.isSymmetric());
+  ASSERT_EQ(inst.addVisitCost(2.0), Status::kOk);
+  EXPECT_DOUBLE_EQ(inst.cost(a, b), 9.0);
+  EXPECT_DOUBLE_EQ(inst.cost(b, a), 5.0);
+  EXPECT_DOUBLE_EQ(inst.cost(b, c), 6.0);
+  EXPECT_FALSE(inst.isSymmetric());
+  EXPECT_EQ(inst.isSymmetric(), inst.isSymmetricSlow());
+  // Made symmetric again by hand, the count follows.
+  ASSERT_EQ(inst.setCost(a, b, 5.0), Status::kOk);
+  EXPECT_TRUE(inst.isSymmetric());
+  EXPECT_EQ(inst.isSymmetric(), inst.isSymmetricSlow());
+}
+
 TEST(GtspInstance, CapacityOverflowIsRejected) {
   Instance inst(cap(2, 2));
   EXPECT_EQ(inst.addVertex(0), Status::kOk);
