@@ -44,6 +44,34 @@ const SemanticNode* SemanticMap::findLeaf(const octomap::OcTreeKey& key, unsigne
   return node;
 }
 
+const SemanticNode* SemanticMap::LeafFinger::find(const octomap::OcTreeKey& key) {
+  const SemanticNode* node = map_.tree_.rootNode();
+  unsigned depth = 0;
+  if (node_ != nullptr) {
+    const unsigned shift = kTreeDepth - depth_;  // the bits below depth_'s cube
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) inside = inside && ((key[a] ^ key_[a]) >> shift) == 0;
+    if (inside) {
+      node = node_;
+      depth = depth_;
+    }
+  }
+  if (node == nullptr) return nullptr;
+  node_ = nullptr;
+  for (; depth < kTreeDepth; ++depth) {
+    if (depth <= kFingerDepth) {
+      node_ = node;
+      depth_ = depth;
+      key_ = key;
+    }
+    if (!node->hasAnyChild()) break;
+    const SemanticNode* c = node->child(octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
+    if (c == nullptr) return nullptr;
+    node = c;
+  }
+  return node;
+}
+
 Label SemanticMap::label(VoxelIndex v) const {
   if (!indexInMap(v)) return Label::kUnknown;
   return classify(findLeaf(keyOf(v), nullptr));
@@ -69,7 +97,8 @@ bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m, doub
   if (!lo || !hi) return false;
   const std::int64_t n = static_cast<std::int64_t>(hi->i - lo->i + 1) * (hi->j - lo->j + 1) * (hi->k - lo->k + 1);
   if (n > static_cast<std::int64_t>(kMaxQueryVoxels)) return false;
-  if (!forEachVoxelInBall(p, c, res_m_, [&](VoxelIndex v) { return classify(findLeaf(keyOf(v), nullptr)) == Label::kFree; })) {
+  LeafFinger finger(*this);
+  if (!forEachVoxelInBall(p, c, res_m_, [&](VoxelIndex v) { return classify(finger.find(keyOf(v))) == Label::kFree; })) {
     return false;
   }
   if (surface_band16_ == 0) return true;
@@ -80,7 +109,7 @@ bool SemanticMap::isKnownFree(const Eigen::Vector3d& p, double clearance_m, doub
   const auto meetsBall = [&](VoxelIndex v) { return boxDistanceSq(p, v, res_m_) <= c2; };
   return forEachVoxelInBall(p, reach + res_m_, res_m_, [&](VoxelIndex n) {
     if (meetsBall(n)) return true;  // free, checked above (the reach ball is inside the first)
-    const SemanticNode* leaf = findLeaf(keyOf(n), nullptr);
+    const SemanticNode* leaf = finger.find(keyOf(n));
     if (leaf == nullptr || !(leaf->getLogOdds() >= occ_log_)) return true;
     const std::uint8_t faces = leaf->surfaceFaces();
     for (int f = 0; f < 6; ++f) {

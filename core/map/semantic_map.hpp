@@ -315,6 +315,23 @@ class SemanticMap {
     return (node->semantic() & SemanticNode::kFaceMask) ? Label::kInfraInspected : Label::kInfraUninspected;
   }
   const SemanticNode* findLeaf(const octomap::OcTreeKey& key, unsigned* depth) const;
+  // findLeaf for a run of nearby keys within one query (the tree does not change meanwhile): each
+  // descent starts at the deepest node, at most kFingerDepth, of the last one's path whose cube
+  // holds the key. The voxels of a clearance ball share all but the last levels of their paths,
+  // and most of the time went into the 16-level descents (inspection_world's viewpoint generation:
+  // a third of it in isKnownFree's lookups).
+  class LeafFinger {
+   public:
+    explicit LeafFinger(const SemanticMap& map) : map_(map) {}
+    const SemanticNode* find(const octomap::OcTreeKey& key);
+
+   private:
+    static constexpr unsigned kFingerDepth = kTreeDepth - 3;  // 8-voxel cubes
+    const SemanticMap& map_;
+    const SemanticNode* node_ = nullptr;  // on the last path, at depth_
+    unsigned depth_ = 0;
+    octomap::OcTreeKey key_;
+  };
   void addCounts(Label l, std::uint64_t voxels, std::int64_t sign);
   void subtreeCounts(const SemanticNode* node, unsigned depth, LabelCounts& c) const;
   // Takes a subtree's known voxels out of the label counts (before it is removed or coarsened);

@@ -385,6 +385,48 @@ class MappedScene : public ::testing::Test {
   std::vector<test::SceneBox> scene_;
 };
 
+// isKnownFree against the definition, voxel by voxel, at positions all over the scanned scene (its
+// lookups start each descent where the last one left the tree: that must not change an answer).
+bool knownFreeByDefinition(const SemanticMap& m, const Eigen::Vector3d& p, double c, double reach) {
+  const double res = m.config().resolution_m;
+  if (!forEachVoxelInBall(p, c, res, [&](VoxelIndex v) { return m.label(v) == Label::kFree; })) return false;
+  if (m.config().surface_face_band <= 0.0) return true;
+  const double r2 = reach * reach;
+  return forEachVoxelInBall(p, reach + res, res, [&](VoxelIndex n) {
+    if (boxDistanceSq(p, n, res) <= r2) return true;
+    const std::uint8_t faces = m.surfaceFaces(n);
+    for (int f = 0; f < 6; ++f)
+      if ((faces & (1u << f)) && boxDistanceSq(p, neighbour(n, f), res) <= r2) return false;
+    return true;
+  });
+}
+
+TEST_F(MappedScene, KnownFreeAgreesWithTheLabelsInItsBall) {
+  MapConfig c = config(0.5);
+  c.max_range_m = 40;
+  c.surface_face_band = 0.0625;
+  SemanticMap banded(c);
+  std::mt19937 rng(3);
+  for (int n = 0; n < 12; ++n) {
+    const Eigen::Vector3d o(0.3 + 0.2 * n, -2.1 + 0.1 * n, 3.2);
+    banded.integrateScan(test::randomScan(scene_, true, o, 40000, 60.0, rng).input());
+  }
+  int free_seen = 0, not_free_seen = 0;
+  for (const SemanticMap* m : {map_.get(), &banded}) {
+    for (double x = -2.0; x < 14.0; x += 0.37)
+      for (double y = -6.0; y < 9.0; y += 0.41)
+        for (double z = 0.3; z < 9.0; z += 0.53)
+          for (const double r : {0.0, 0.6, 1.1}) {
+            const Eigen::Vector3d p(x, y, z);
+            const bool expected = knownFreeByDefinition(*m, p, r, r * 0.7);
+            ASSERT_EQ(m->isKnownFree(p, r, r * 0.7), expected) << p.transpose() << " r " << r;
+            (expected ? free_seen : not_free_seen) += 1;
+          }
+  }
+  EXPECT_GT(free_seen, 1000);
+  EXPECT_GT(not_free_seen, 1000);
+}
+
 TEST_F(MappedScene, KnownFreeWithClearance) {
   EXPECT_TRUE(map_->isKnownFree({5.0, -3.0, 3.0}, 0.0));
   EXPECT_TRUE(map_->isKnownFree({5.0, -3.0, 3.0}, 1.0));
