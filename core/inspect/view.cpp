@@ -37,6 +37,15 @@ const char* toString(ViewVerdict v) {
   return "unknown";
 }
 
+bool withinBandAndCone(const ViewModel& view, double resolution_m, const FaceRef& face, const Eigen::Vector3d& p) {
+  if (static_cast<unsigned>(face.face) >= 6) return false;
+  const Eigen::Vector3d v = p - faceCentre(face, resolution_m);
+  const double distance_m = v.norm();
+  if (distance_m < view.min_m || distance_m > view.max_m) return false;
+  const double cone_angle_rad = distance_m > 0 ? angleBetween(faceNormal(face.face), v) : std::numbers::pi;
+  return !(cone_angle_rad > view.cone_rad);
+}
+
 ViewCheck checkViewGeometry(const ViewModel& view, double resolution_m, const FaceRef& face, const Eigen::Vector3d& p,
                             const Eigen::Vector3d& axis) {
   ViewCheck r;

@@ -112,6 +112,10 @@ struct ViewCheck {
 // Conditions 1-3 (no occupancy). Distance and angles are filled whenever the input is finite.
 ViewCheck checkViewGeometry(const ViewModel& view, double resolution_m, const FaceRef& face, const Eigen::Vector3d& camera_enu_m,
                             const Eigen::Vector3d& axis_enu);
+// Conditions 1 and 2 alone (distance band and cone), computed as checkViewGeometry computes them:
+// false only where it says too close, too far or outside the cone. A cheap test before aiming a
+// camera at the face (most cells of a cone's bounding box fail it).
+bool withinBandAndCone(const ViewModel& view, double resolution_m, const FaceRef& face, const Eigen::Vector3d& camera_enu_m);
 
 namespace detail {
 // Voxel indices whose closed extent on one axis contains x (voxel units): one, or two on a plane.

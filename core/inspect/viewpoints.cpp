@@ -325,6 +325,7 @@ std::size_t ViewpointGenerator::enumeratePolarCells(const FaceRef& face) {
 
 void ViewpointGenerator::offerCell(const FaceRef& face, const Eigen::Vector3d& centre, map::VoxelIndex v, PositionKey key,
                                    const Eigen::Vector3d& q_m, bool for_coverage, std::size_t& n) {
+  if (!withinBandAndCone(plan_view_, res_m_, face, q_m)) return;  // before the camera is aimed
   const CameraPose pose = aimCamera(config_.camera, q_m, centre);
   const ViewCheck chk = checkViewGeometry(plan_view_, res_m_, face, q_m, pose.axis_enu);
   if (!chk.inspected() || !withinPositionMargin(chk)) return;

@@ -64,6 +64,29 @@ TEST(InspectRule, ViewingCone) {
   EXPECT_EQ(checkFaceView(view, 1.0, kFace, kC + 3.0 * up, -up, kEmpty).verdict, ViewVerdict::kOutsideCone);
 }
 
+TEST(InspectRule, BandAndConeAloneAgreeWithTheGeometryCheck) {
+  // withinBandAndCone is false exactly where checkViewGeometry says too close, too far or outside
+  // the cone, on and off the band's ends and the cone's edge, for every face.
+  const ViewModel view;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-6.0, 6.0);
+  int inside = 0, outside = 0;
+  for (int f = 0; f < 6; ++f) {
+    const FaceRef face{{2, -1, 3}, static_cast<Face>(f)};
+    const Eigen::Vector3d c = faceCentre(face, 0.5);
+    for (int i = 0; i < 20000; ++i) {
+      Eigen::Vector3d p = c + Eigen::Vector3d(u(rng), u(rng), u(rng));
+      if (i % 4 == 0) p = c + (p - c).normalized() * (i % 8 == 0 ? view.min_m : view.max_m);  // on the band's ends
+      const ViewCheck chk = checkViewGeometry(view, 0.5, face, p, c - p + Eigen::Vector3d(0.1, 0.2, -0.3) * u(rng));
+      const bool fails = chk.verdict == ViewVerdict::kTooClose || chk.verdict == ViewVerdict::kTooFar || chk.verdict == ViewVerdict::kOutsideCone;
+      ASSERT_EQ(withinBandAndCone(view, 0.5, face, p), !fails) << p.transpose() << " face " << f;
+      (fails ? outside : inside) += 1;
+    }
+  }
+  EXPECT_GT(inside, 1000);
+  EXPECT_GT(outside, 1000);
+}
+
 TEST(InspectRule, HalfFieldOfView) {
   const ViewModel view;  // 30°
   const Eigen::Vector3d p = kC + 3.0 * Eigen::Vector3d::UnitX();
