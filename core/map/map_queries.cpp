@@ -77,6 +77,14 @@ Label SemanticMap::label(VoxelIndex v) const {
   return classify(findLeaf(keyOf(v), nullptr));
 }
 
+void SemanticMap::labelRun(VoxelIndex start, std::int32_t n, Label* out) const {
+  LeafFinger finger(*this);
+  for (std::int32_t i = 0; i < n; ++i) {
+    const VoxelIndex v{start.i + i, start.j, start.k};
+    out[i] = indexInMap(v) ? classify(finger.find(keyOf(v))) : Label::kUnknown;
+  }
+}
+
 Label SemanticMap::labelAt(const Eigen::Vector3d& p_enu_m) const {
   const auto v = indexAt(p_enu_m);
   return v ? label(*v) : Label::kUnknown;

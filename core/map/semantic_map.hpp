@@ -223,6 +223,9 @@ class SemanticMap {
 
   // --- queries ---
   Label label(VoxelIndex v) const;
+  // label() of the n voxels start, start + (1, 0, 0), ... into out: one descent from the root
+  // for the run, the rest from the last path (a collision snapshot copies its box row by row).
+  void labelRun(VoxelIndex start, std::int32_t n, Label* out) const;
   Label labelAt(const Eigen::Vector3d& p_enu_m) const;
   // Log-odds of the leaf holding v (nullopt when unknown).
   std::optional<float> logOdds(VoxelIndex v) const;
