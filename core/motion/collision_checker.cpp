@@ -154,15 +154,21 @@ CheckerStatus CollisionChecker::prepare(const OccupancyView& view, const Aabb& b
   std::sort(offsets_.begin(), offsets_.begin() + offset_count_,
             [&](const Offset& a, const Offset& b) { return centreGap(a) < centreGap(b); });
 
-  // Copy the states; every free voxel starts safe.
+  // Copy the states, a run of a row at a time; every free voxel starts safe.
+  constexpr std::int32_t kRun = 64;
+  Occupancy run[kRun];
   for (std::int32_t k = 0; k < nz_; ++k)
     for (std::int32_t j = 0; j < ny_; ++j)
-      for (std::int32_t i = 0; i < nx_; ++i) {
-        const Occupancy o = view.at({origin_key_.i + i, origin_key_.j + j, origin_key_.k + k});
-        const std::uint8_t s = static_cast<std::uint8_t>(o) & kStateMask;
-        cells_[linear(i, j, k)] = s == 0 ? kSafeBit : s;
-        clearance_[linear(i, j, k)] = 0;
-        if (s != 0) ++blocked_voxels_;
+      for (std::int32_t i0 = 0; i0 < nx_; i0 += kRun) {
+        const std::int32_t n = std::min(kRun, nx_ - i0);
+        view.atRun({origin_key_.i + i0, origin_key_.j + j, origin_key_.k + k}, n, run);
+        for (std::int32_t d = 0; d < n; ++d) {
+          const std::int32_t i = i0 + d;
+          const std::uint8_t s = static_cast<std::uint8_t>(run[d]) & kStateMask;
+          cells_[linear(i, j, k)] = s == 0 ? kSafeBit : s;
+          clearance_[linear(i, j, k)] = 0;
+          if (s != 0) ++blocked_voxels_;
+        }
       }
 
   // Surfaces reaching on: a free voxel across a face that an occupied voxel's surface crosses is

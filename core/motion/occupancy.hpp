@@ -46,6 +46,11 @@ class OccupancyView {
   virtual double resolutionM() const = 0;
   // Any key is allowed; voxels outside what the map holds are kUnknown.
   virtual Occupancy at(const VoxelKey& key) const = 0;
+  // at() of the n voxels key, key + (1, 0, 0), ... into out (CollisionChecker copies its box so,
+  // row by row); a view that can look a run up faster than voxel by voxel overrides it.
+  virtual void atRun(const VoxelKey& key, std::int32_t n, Occupancy* out) const {
+    for (std::int32_t i = 0; i < n; ++i) out[i] = at({key.i + i, key.j, key.k});
+  }
   // Of an occupied voxel: the faces its surface was seen to cross (bit 0 +x, 1 -x, 2 +y, 3 -y,
   // 4 +z, 5 -z). A free neighbour across such a face may hold surface no ray has hit yet, and
   // CollisionChecker blocks it. 0: none known (the default; grids and OctoMap trees).
