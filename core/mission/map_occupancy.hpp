@@ -6,6 +6,7 @@
 // vehicle keeps a set of "flown" voxels, those within `flown_radius_m` of its recorded positions.
 // Occupied voxels also tell which faces their surface crosses (map.surface_face_band), so that
 // the collision snapshot blocks the free voxels it reaches into.
+#include <algorithm>
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -42,11 +43,15 @@ class MapOccupancy final : public motion::OccupancyView {
   motion::Occupancy at(const motion::VoxelKey& key) const override {
     const map::VoxelIndex v{key.i, key.j, key.k};
     if (!map::indexInMap(v)) return motion::Occupancy::kUnknown;
-    switch (map_.label(v)) {
-      case map::Label::kFree: return motion::Occupancy::kFree;
-      case map::Label::kUnknown:
-        return flown_ != nullptr && flown_->contains(v) ? motion::Occupancy::kFree : motion::Occupancy::kUnknown;
-      default: return motion::Occupancy::kOccupied;
+    return occupancyOf(v, map_.label(v));
+  }
+  void atRun(const motion::VoxelKey& key, std::int32_t n, motion::Occupancy* out) const override {
+    constexpr std::int32_t kChunk = 64;
+    map::Label labels[kChunk];
+    for (std::int32_t i0 = 0; i0 < n; i0 += kChunk) {
+      const std::int32_t m = std::min(kChunk, n - i0);
+      map_.labelRun(map::VoxelIndex{key.i + i0, key.j, key.k}, m, labels);
+      for (std::int32_t d = 0; d < m; ++d) out[i0 + d] = occupancyOf(map::VoxelIndex{key.i + i0 + d, key.j, key.k}, labels[d]);
     }
   }
   // The map's Face bits are the motion module's order (+x, -x, +y, -y, +z, -z).
@@ -55,6 +60,15 @@ class MapOccupancy final : public motion::OccupancyView {
   }
 
  private:
+  // Outside the map: unknown (labelRun says so too, and the flown set holds only mapped voxels).
+  motion::Occupancy occupancyOf(const map::VoxelIndex& v, map::Label l) const {
+    switch (l) {
+      case map::Label::kFree: return motion::Occupancy::kFree;
+      case map::Label::kUnknown:
+        return map::indexInMap(v) && flown_ != nullptr && flown_->contains(v) ? motion::Occupancy::kFree : motion::Occupancy::kUnknown;
+      default: return motion::Occupancy::kOccupied;
+    }
+  }
   const map::SemanticMap& map_;
   const FlownSpace* flown_;
 };

@@ -109,6 +109,33 @@ TEST(MapOccupancy, UnknownIsUnknownUnlessFlownThrough) {
   EXPECT_DOUBLE_EQ(view.resolutionM(), 1.0);
 }
 
+TEST(MapOccupancy, ARunOfARowReadsAsItsVoxelsOneByOne) {
+  // The collision snapshot copies its box with atRun (the map's labelRun: each lookup from the last
+  // path): the same states as at(), flown-through unknown voxels and the map's edge included.
+  const auto m = inspect::test::mapWallScene(1.0);
+  FlownSpace f(1024, 1.0, 0.6);
+  for (double x = -6.0; x < 2.0; x += 0.5) f.add(Eigen::Vector3d(x, 0.3, 7.5));  // above the wall, unmapped up there
+  MapOccupancy view(*m, &f);
+  std::int64_t compared = 0, free_n = 0, occupied_n = 0, unknown_n = 0;
+  const auto edge = map::kMaxIndex - 40;
+  for (std::int32_t k = -2; k < 12; ++k)
+    for (std::int32_t j = -8; j < 8; ++j)
+      for (const std::int32_t i0 : {-20, edge}) {
+        motion::Occupancy run[97];
+        view.atRun({i0, j, k}, 97, run);
+        for (std::int32_t d = 0; d < 97; ++d) {
+          const motion::Occupancy one = view.at({i0 + d, j, k});
+          ASSERT_EQ(run[d], one) << i0 + d << " " << j << " " << k;
+          ++compared;
+          (one == motion::Occupancy::kFree ? free_n : one == motion::Occupancy::kOccupied ? occupied_n : unknown_n) += 1;
+        }
+      }
+  EXPECT_GT(free_n, 100);
+  EXPECT_GT(occupied_n, 10);
+  EXPECT_GT(unknown_n, 100);
+  EXPECT_EQ(compared, 14 * 16 * 2 * 97);
+}
+
 TEST(MapOccupancy, CarriesTheFacesASurfaceRunsThroughToTheCollisionSnapshot) {
   // A wall leaning from x = 5.02 to 5.17 in every metre of height: it runs up to voxel 4's side.
   map::MapConfig mc;
