@@ -1217,13 +1217,13 @@ std::size_t InspectionPlanner::describe(std::span<char> out) const {
   const int n = std::snprintf(
       out.data(), out.size(),
       "stage=%.*s iterations=%llu legs=%llu frontier_legs=%llu skipped=%llu blacklisted=%llu lazy_updates=%llu "
-      "lazy_failures=%llu leg_failures=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
+      "lazy_failures=%llu leg_failures=%llu stops_deferred=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
       "infra_truncated=%llu finish=\"%s\"",
       static_cast<int>(toString(stage_).size()), toString(stage_).data(), static_cast<unsigned long long>(counters_.iterations),
       static_cast<unsigned long long>(counters_.legs), static_cast<unsigned long long>(counters_.frontier_legs),
       static_cast<unsigned long long>(counters_.viewpoints_skipped), static_cast<unsigned long long>(counters_.blacklisted),
       static_cast<unsigned long long>(counters_.lazy_updates), static_cast<unsigned long long>(counters_.lazy_leg_failures),
-      static_cast<unsigned long long>(counters_.leg_plan_failures),
+      static_cast<unsigned long long>(counters_.leg_plan_failures), static_cast<unsigned long long>(counters_.stops_deferred),
       static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.leg_checks),
       static_cast<unsigned long long>(counters_.legs_blocked), static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
       uninspectable_.size(), static_cast<unsigned long long>(counters_.infrastructure_truncated), finish_reason_.c_str());

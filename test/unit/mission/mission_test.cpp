@@ -590,6 +590,10 @@ TEST(InspectionPlanner, DefersAFailedPolarStopsNeighboursInsteadOfTryingThemOneB
   ASSERT_GE(c.blacklisted, 6u);
   EXPECT_GT(c.stops_deferred, 0u);
   EXPECT_EQ(c.retreats, 0u);
+  char text[640];
+  const std::size_t n = r.p->describe({text, sizeof text});
+  EXPECT_NE(std::string_view(text, n).find("stops_deferred=" + std::to_string(c.stops_deferred) + " "), std::string_view::npos)
+      << "the planner's log line carries it";
   RetreatRig each([](PlannerSettings& s) {
     polarStopsOnly(s);
     s.pocket_radius_m = 0.0;  // only stops at the failed one's very position
