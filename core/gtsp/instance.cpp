@@ -231,7 +231,7 @@ Status Instance::validate() const {
     // members, and left when a member has one to another vertex. Per vertex first (scratch_v_ bit
     // 1: entered, bit 2: leaves), each row read until it leaves and every vertex is entered
     // (usually within the first rows, so O(n) rather than O(n^2 x clusters per vertex): 3000
-    // vertices took a tenth of a second), then to the clusters.
+    // vertices took 46 ms), then to the clusters.
     std::fill(scratch_v_.begin(), scratch_v_.begin() + n_, 0);
     std::int32_t unentered = n_;
     for (VertexId u = 0; u < n_; ++u) {

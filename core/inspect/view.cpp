@@ -7,6 +7,11 @@ namespace gatsbi::inspect {
 namespace {
 // Angle between two non-zero vectors; atan2 keeps small angles accurate (acos does not).
 double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+// The face's cone angle of a camera at v (= position - face centre, |v| = distance_m): the one
+// definition checkViewGeometry and withinBandAndCone share.
+double coneAngleRad(const FaceRef& face, const Eigen::Vector3d& v, double distance_m) {
+  return distance_m > 0 ? angleBetween(faceNormal(face.face), v) : std::numbers::pi;
+}
 }  // namespace
 
 ViewModel ViewModel::shrunk(double distance_m, double cone_margin_rad, double fov_margin_rad) const {
@@ -42,8 +47,7 @@ bool withinBandAndCone(const ViewModel& view, double resolution_m, const FaceRef
   const Eigen::Vector3d v = p - faceCentre(face, resolution_m);
   const double distance_m = v.norm();
   if (distance_m < view.min_m || distance_m > view.max_m) return false;
-  const double cone_angle_rad = distance_m > 0 ? angleBetween(faceNormal(face.face), v) : std::numbers::pi;
-  return !(cone_angle_rad > view.cone_rad);
+  return !(coneAngleRad(face, v, distance_m) > view.cone_rad);
 }
 
 ViewCheck checkViewGeometry(const ViewModel& view, double resolution_m, const FaceRef& face, const Eigen::Vector3d& p,
@@ -56,7 +60,7 @@ ViewCheck checkViewGeometry(const ViewModel& view, double resolution_m, const Fa
   const Eigen::Vector3d c = faceCentre(face, resolution_m);
   const Eigen::Vector3d v = p - c;
   r.distance_m = v.norm();
-  r.cone_angle_rad = r.distance_m > 0 ? angleBetween(faceNormal(face.face), v) : std::numbers::pi;
+  r.cone_angle_rad = coneAngleRad(face, v, r.distance_m);
   const double axis_norm = axis.norm();
   r.axis_angle_rad = (r.distance_m > 0 && axis_norm > 0) ? angleBetween(axis, -v) : std::numbers::pi;
   if (!(axis_norm > 0)) {

@@ -30,17 +30,31 @@ void childLo(const std::int64_t lo[3], std::int64_t half, unsigned c, std::int64
 
 }  // namespace
 
-const SemanticNode* SemanticMap::findLeaf(const octomap::OcTreeKey& key, unsigned* depth_out) const {
-  const SemanticNode* node = tree_.rootNode();
-  if (node == nullptr) return nullptr;
-  unsigned depth = 0;
+namespace {
+
+// Down the key's path from `node` at `depth` to the node that holds it (a leaf, or a pruned block),
+// or nullptr where the path ends (unknown); depth is left at that node's. visit(node, depth) sees
+// each node on the way above the finest level.
+template <class Visit>
+const SemanticNode* descend(const SemanticNode* node, unsigned& depth, const octomap::OcTreeKey& key, Visit&& visit) {
   for (; depth < kTreeDepth; ++depth) {
+    visit(node, depth);
     if (!node->hasAnyChild()) break;
     const SemanticNode* c = node->child(octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
     if (c == nullptr) return nullptr;
     node = c;
   }
-  if (depth_out != nullptr) *depth_out = depth;
+  return node;
+}
+
+}  // namespace
+
+const SemanticNode* SemanticMap::findLeaf(const octomap::OcTreeKey& key, unsigned* depth_out) const {
+  const SemanticNode* node = tree_.rootNode();
+  if (node == nullptr) return nullptr;
+  unsigned depth = 0;
+  node = descend(node, depth, key, [](const SemanticNode*, unsigned) {});
+  if (node != nullptr && depth_out != nullptr) *depth_out = depth;
   return node;
 }
 
@@ -58,18 +72,12 @@ const SemanticNode* SemanticMap::LeafFinger::find(const octomap::OcTreeKey& key)
   }
   if (node == nullptr) return nullptr;
   node_ = nullptr;
-  for (; depth < kTreeDepth; ++depth) {
-    if (depth <= kFingerDepth) {
-      node_ = node;
-      depth_ = depth;
-      key_ = key;
-    }
-    if (!node->hasAnyChild()) break;
-    const SemanticNode* c = node->child(octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
-    if (c == nullptr) return nullptr;
-    node = c;
-  }
-  return node;
+  return descend(node, depth, key, [&](const SemanticNode* n, unsigned d) {
+    if (d > kFingerDepth) return;
+    node_ = n;
+    depth_ = d;
+    key_ = key;
+  });
 }
 
 Label SemanticMap::label(VoxelIndex v) const {

@@ -42,8 +42,7 @@ class MapOccupancy final : public motion::OccupancyView {
   double resolutionM() const override { return map_.resolutionM(); }
   motion::Occupancy at(const motion::VoxelKey& key) const override {
     const map::VoxelIndex v{key.i, key.j, key.k};
-    if (!map::indexInMap(v)) return motion::Occupancy::kUnknown;
-    return occupancyOf(v, map_.label(v));
+    return occupancyOf(v, map_.label(v));  // label(): unknown outside the map
   }
   void atRun(const motion::VoxelKey& key, std::int32_t n, motion::Occupancy* out) const override {
     constexpr std::int32_t kChunk = 64;

@@ -561,13 +561,16 @@ void polarStopsOnly(PlannerSettings& s) {
   s.candidates.polar_fallback = true;
   s.defer_polar = false;
 }
+// The same, each stop tried on its own (no pocket deferral: only stops at the failed one's very
+// position wait).
+void polarStopsOneByOne(PlannerSettings& s) {
+  polarStopsOnly(s);
+  s.pocket_radius_m = 0.0;
+}
 
 TEST(InspectionPlanner, BlamesAPolarStopOnItsSecondLegWithNoPath) {
   // Every leg runs out of budget; each stop is tried (no pocket deferral: the next test).
-  RetreatRig r([](PlannerSettings& s) {
-    polarStopsOnly(s);
-    s.pocket_radius_m = 0.0;
-  });
+  RetreatRig r(polarStopsOneByOne);
   r.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
   flyUntil(r, [&] { return r.p->counters().blacklisted >= 4 || r.p->counters().retreats > 0; });
   const PlannerCounters& c = r.p->counters();
@@ -594,10 +597,7 @@ TEST(InspectionPlanner, DefersAFailedPolarStopsNeighboursInsteadOfTryingThemOneB
   const std::size_t n = r.p->describe({text, sizeof text});
   EXPECT_NE(std::string_view(text, n).find("stops_deferred=" + std::to_string(c.stops_deferred) + " "), std::string_view::npos)
       << "the planner's log line carries it";
-  RetreatRig each([](PlannerSettings& s) {
-    polarStopsOnly(s);
-    s.pocket_radius_m = 0.0;  // only stops at the failed one's very position
-  });
+  RetreatRig each(polarStopsOneByOne);
   each.fly(Eigen::Vector3d(2.0, 0.0, 3.0));
   flyUntil(each, [&] { return each.p->counters().blacklisted >= 6 || each.p->counters().retreats > 0; });
   ASSERT_GE(each.p->counters().blacklisted, 6u);
