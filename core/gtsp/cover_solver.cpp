@@ -29,6 +29,7 @@ CoverSolver::CoverSolver(const SolverConfig& config)
   acc_seq_.assign(n, 0);
   best_seq_.assign(n, 0);
   best_tour_.assign(n, kNoVertex);
+  edge_.assign(n + 1, 0.0);
   fwd_.assign(n + 1, 0.0);
   bwd_.assign(n + 1, 0.0);
   tmp_.assign(std::max(n, m) + 1, 0);
@@ -103,9 +104,14 @@ Status CoverSolver::load(const Instance& instance) {
     }
   }
   start_ = instance.startVertex();
+  // The instance's count is of its costs; the copy differs only on the diagonal (0) and where
+  // they are infinite (the penalty both ways), so the property carries over.
+  mirror_ = instance.isSymmetricAwayFromStart();
+  asym_away_ = mirror_ ? 0 : -1;
   instance_ = &instance;
   iterations_ = 0;
   len_ = 0;
+  edges_ok_ = false;
   return Status::kOk;
 }
 
@@ -128,16 +134,53 @@ void CoverSolver::recomputePrefix() {
 
 // Cheapest place for v in the tour without the vertex at position skip (-1: none). Returns the
 // added cost; after is the vertex to insert behind (kNoVertex for an empty tour).
+void CoverSolver::ensureEdges() {
+  if (edges_ok_) {
+    if (config_.cover_check_cache) checkCache(kNoVertex);
+    return;
+  }
+  for (std::int32_t p = 0; p < len_; ++p) refreshEdge(p);
+  edges_ok_ = true;
+}
+
+void CoverSolver::checkCache(std::int32_t v) {
+  for (std::int32_t p = 0; p < len_; ++p) {
+    ++checks_.compared;
+    checks_.wrong += static_cast<std::uint64_t>(edge_[static_cast<std::size_t>(p)] != d(at(p), at(p + 1)));
+  }
+  if (v == kNoVertex || !mirror_ || v == start_) return;
+  for (std::int32_t u = 0; u < n_; ++u) {
+    if (u == start_) continue;
+    ++checks_.compared;
+    checks_.wrong += static_cast<std::uint64_t>(d(u, v) != d(v, u));
+  }
+}
+
+double CoverSolver::removalGain(std::int32_t p) const {
+  // edge_ holds d(at(p - 1), v) and d(v, at(p + 1)); with two vertices they are the whole tour.
+  const double out = edge_[static_cast<std::size_t>(wrap(p - 1))] + edge_[static_cast<std::size_t>(p)];
+  return len_ == 2 ? out : out - d(at(p - 1), at(p + 1));
+}
+
 double CoverSolver::insertion(std::int32_t v, std::int32_t skip, std::int32_t& after) {
   after = kNoVertex;
   const std::int32_t others = len_ - (skip >= 0 ? 1 : 0);
   if (others <= 0) return 0.0;
+  ensureEdges();
+  if (config_.cover_check_cache) checkCache(v);
+  // The same sums as d(u, v) + d(v, w) - d(u, w) term by term: d(u, v) is v's row at u where the
+  // costs mirror, d(u, w) a tour edge but beside the skipped position.
+  const double* row_v = d_.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(n_);
+  const bool mirrored = mirror_ && v != start_;
   double best = kHuge;
   for (std::int32_t p = 0; p < len_; ++p) {
     if (p == skip) continue;
     const std::int32_t u = at(p);
-    const std::int32_t w = wrap(p + 1) == skip ? at(p + 2) : at(p + 1);
-    const double c = d(u, v) + d(v, w) - d(u, w);
+    const bool before_skip = wrap(p + 1) == skip;
+    const std::int32_t w = before_skip ? at(p + 2) : at(p + 1);
+    const double uv = mirrored && u != start_ ? row_v[u] : d(u, v);
+    const double uw = before_skip ? d(u, w) : edge_[static_cast<std::size_t>(p)];
+    const double c = uv + row_v[w] - uw;
     if (c < best) {
       best = c;
       after = u;
@@ -156,6 +199,11 @@ void CoverSolver::insertAfter(std::int32_t p, std::int32_t v) {
   seq_[static_cast<std::size_t>(where)] = v;
   pos_[static_cast<std::size_t>(v)] = where;
   ++len_;
+  if (edges_ok_) {
+    for (std::int32_t i = len_ - 1; i > where; --i) edge_[static_cast<std::size_t>(i)] = edge_[static_cast<std::size_t>(i) - 1];
+    refreshEdge(where - 1);
+    refreshEdge(where);
+  }
   for (std::int32_t i = vstart_[static_cast<std::size_t>(v)]; i < vstart_[static_cast<std::size_t>(v) + 1]; ++i) {
     if (cnt_[static_cast<std::size_t>(vcl_[static_cast<std::size_t>(i)])]++ == 0) --uncovered_;
   }
@@ -169,6 +217,10 @@ void CoverSolver::removeAt(std::int32_t p) {
   }
   --len_;
   pos_[static_cast<std::size_t>(v)] = -1;
+  if (edges_ok_ && len_ > 0) {
+    for (std::int32_t i = p; i < len_; ++i) edge_[static_cast<std::size_t>(i)] = edge_[static_cast<std::size_t>(i) + 1];
+    refreshEdge(p - 1);
+  }
   for (std::int32_t i = vstart_[static_cast<std::size_t>(v)]; i < vstart_[static_cast<std::size_t>(v) + 1]; ++i) {
     if (--cnt_[static_cast<std::size_t>(vcl_[static_cast<std::size_t>(i)])] == 0) ++uncovered_;
   }
@@ -199,6 +251,7 @@ void CoverSolver::repair() {
 }
 
 bool CoverSolver::dropPass() {
+  ensureEdges();
   bool any = false;
   for (std::int32_t i = 0; i < len_ && len_ > 1;) {
     const std::int32_t v = seq_[static_cast<std::size_t>(i)];
@@ -207,8 +260,7 @@ bool CoverSolver::dropPass() {
       redundant = cnt_[static_cast<std::size_t>(vcl_[static_cast<std::size_t>(j)])] >= 2;
     }
     if (redundant) {
-      const std::int32_t a = at(i - 1), b = at(i + 1);
-      const double gain = len_ == 2 ? d(a, v) + d(v, a) : d(a, v) + d(v, b) - d(a, b);
+      const double gain = removalGain(i);
       if (gain > eps_) {
         removeAt(i);
         cost_ -= gain;
@@ -223,13 +275,13 @@ bool CoverSolver::dropPass() {
 }
 
 bool CoverSolver::replacePass() {
+  ensureEdges();
   bool any = false;
   for (std::int32_t i = 0; i < len_ && len_ > 1; ++i) {
     if (shouldStop()) return any;
     const std::int32_t v = seq_[static_cast<std::size_t>(i)];
     if (v == start_) continue;
-    const std::int32_t a = at(i - 1), b = at(i + 1);
-    const double gain = len_ == 2 ? d(a, v) + d(v, a) : d(a, v) + d(v, b) - d(a, b);
+    const double gain = removalGain(i);
     // Clusters only v covers: a replacement must cover all of them.
     std::int32_t first_critical = kNoCluster, critical = 0;
     for (std::int32_t j = vstart_[static_cast<std::size_t>(v)]; j < vstart_[static_cast<std::size_t>(v) + 1]; ++j) {
@@ -292,12 +344,13 @@ bool CoverSolver::twoOptPass() {
   if (len_ < 4) return false;
   bool any = false;
   recomputePrefix();
+  ensureEdges();
   for (std::int32_t i = 0; i < len_; ++i) {
     if (shouldStop()) return any;
     for (std::int32_t j = i + 2; j < len_; ++j) {
       if (i == 0 && j == len_ - 1) continue;
       const std::int32_t a = at(i), b = at(i + 1), c = at(j), e = at(j + 1);
-      double delta = d(a, c) + d(b, e) - d(a, b) - d(c, e);
+      double delta = d(a, c) + d(b, e) - edge_[static_cast<std::size_t>(i)] - edge_[static_cast<std::size_t>(j)];
       if (!symmetric_) {
         delta += (bwd_[static_cast<std::size_t>(j)] - bwd_[static_cast<std::size_t>(i) + 1]) -
                  (fwd_[static_cast<std::size_t>(j)] - fwd_[static_cast<std::size_t>(i) + 1]);
@@ -305,6 +358,7 @@ bool CoverSolver::twoOptPass() {
       if (delta < -eps_) {
         std::reverse(seq_.begin() + i + 1, seq_.begin() + j + 1);
         for (std::int32_t t = i + 1; t <= j; ++t) pos_[static_cast<std::size_t>(seq_[static_cast<std::size_t>(t)])] = t;
+        for (std::int32_t t = i; t <= j; ++t) refreshEdge(t);
         cost_ += delta;
         any = true;
         recomputePrefix();
@@ -339,6 +393,7 @@ void CoverSolver::perturb() {
     for (std::int32_t t = 0; t < lc; ++t) seq_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(lb + t)];
     for (std::int32_t t = 0; t < lb; ++t) seq_[static_cast<std::size_t>(wrap(s0 + w++))] = tmp_[static_cast<std::size_t>(t)];
     for (std::int32_t t = 0; t < lb + lc; ++t) pos_[static_cast<std::size_t>(at(s0 + t))] = wrap(s0 + t);
+    edges_ok_ = false;
     meter_.add(static_cast<std::uint64_t>(lb + lc));
     cost_ = recomputeCost();
     return;
@@ -389,6 +444,7 @@ Status CoverSolver::warmStartPartial(std::span<const VertexId> order) {
 
 void CoverSolver::seed(std::span<const VertexId> order, bool partial) {
   len_ = 0;
+  edges_ok_ = false;
   uncovered_ = m_;
   std::fill(cnt_.begin(), cnt_.begin() + m_, 0);
   std::fill(pos_.begin(), pos_.begin() + n_, -1);
@@ -420,8 +476,14 @@ Status CoverSolver::updateCost(VertexId from, VertexId to, Cost cost) {
     }
     eps_ = std::max(eps_, 1e-9 * cost);
   }
+  const bool was_asymmetric = d(from, to) != d(to, from);
   d_[static_cast<std::size_t>(from) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(to)] = cost == kInfiniteCost ? penalty_ : cost;
   if (d(from, to) != d(to, from)) symmetric_ = false;
+  if (asym_away_ >= 0 && from != start_ && to != start_) {
+    asym_away_ += static_cast<std::int64_t>(d(from, to) != d(to, from)) - static_cast<std::int64_t>(was_asymmetric);
+    mirror_ = asym_away_ == 0;
+  }
+  edges_ok_ = false;
   if (!has_tour_) return Status::kOk;
   auto costOf = [this](const std::vector<std::int32_t>& s, std::int32_t len) {
     double total = 0.0;
@@ -470,6 +532,7 @@ SolveResult CoverSolver::solve(exec::Budget& budget) {
     } else {
       // Back to the accepted tour: rebuild the coverage counts from scratch.
       len_ = 0;
+      edges_ok_ = false;
       uncovered_ = m_;
       std::fill(cnt_.begin(), cnt_.begin() + m_, 0);
       std::fill(pos_.begin(), pos_.begin() + n_, -1);

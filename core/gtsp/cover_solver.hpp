@@ -40,6 +40,13 @@ class CoverSolver final : public TourSolver {
   Cost bestCost() const override;
   std::span<const VertexId> bestTour() const override { return {best_tour_.data(), has_tour_ ? static_cast<std::size_t>(best_len_) : 0}; }
 
+  // With SolverConfig::cover_check_cache: how many cached values were compared, how many differed.
+  struct CacheChecks {
+    std::uint64_t compared = 0;
+    std::uint64_t wrong = 0;
+  };
+  const CacheChecks& cacheChecks() const { return checks_; }
+
  private:
   double d(std::int32_t a, std::int32_t b) const { return d_[static_cast<std::size_t>(a) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(b)]; }
   std::int32_t wrap(std::int32_t p) const { return p < 0 ? p + len_ : (p >= len_ ? p - len_ : p); }
@@ -48,6 +55,10 @@ class CoverSolver final : public TourSolver {
   double recomputeCost() const;
   void recomputePrefix();
   double insertion(std::int32_t v, std::int32_t skip, std::int32_t& after);
+  // The cost saved by taking the vertex at position p out of the tour.
+  double removalGain(std::int32_t p) const;
+  void ensureEdges();
+  void refreshEdge(std::int32_t p) { edge_[static_cast<std::size_t>(wrap(p))] = d(at(p), at(p + 1)); }
   void insertAfter(std::int32_t p, std::int32_t v);
   void removeAt(std::int32_t p);
   void repair();
@@ -95,6 +106,19 @@ class CoverSolver final : public TourSolver {
   std::vector<VertexId> best_tour_;
   bool has_tour_ = false;
 
+  // The tour's edge costs, edge_[p] = d(at(p), at(p + 1)), while edges_ok_: insertAfter() and
+  // removeAt() keep them, 2-opt refreshes what it reverses, anything else rewriting the tour
+  // clears the flag and the next pass that reads them rebuilds them. Read from here, a tour
+  // edge is not a cache miss on a matrix of tens of megabytes.
+  std::vector<double> edge_;
+  bool edges_ok_ = false;
+  // d(a, b) == d(b, a) whenever neither is the start (an open path: only edges into the start
+  // differ): an insertion then reads both of its new edges from the inserted vertex's row.
+  // asym_away_ counts the pairs that break it (-1: not known, mirror_ stays false).
+  bool mirror_ = false;
+  std::int64_t asym_away_ = -1;
+  CacheChecks checks_;
+  void checkCache(std::int32_t v);
   std::vector<double> fwd_;
   std::vector<double> bwd_;
   std::vector<std::int32_t> tmp_;

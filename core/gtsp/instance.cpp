@@ -41,6 +41,7 @@ void Instance::reset(ClusterModel model) {
   start_ = kNoVertex;
   visit_cost_ = 0.0;
   asymmetric_pairs_ = 0;
+  asymmetric_start_pairs_ = 0;
   member_start_[0] = 0;
   std::fill(cluster_size_.begin(), cluster_size_.end(), 0);
   problem_cluster_ = kNoCluster;
@@ -131,6 +132,7 @@ Status Instance::addStartVertex(const Point3& p_m, VertexId* id) {
   const Status s = addMember(one, &p_m, &v);
   if (s != Status::kOk) return s;
   start_ = v;
+  asymmetric_start_pairs_ = 0;  // a new vertex's costs are symmetric
   if (id != nullptr) *id = v;
   return Status::kOk;
 }
@@ -138,6 +140,8 @@ Status Instance::addStartVertex(const Point3& p_m, VertexId* id) {
 Status Instance::setStartVertex(VertexId v) {
   if (v < 0 || v >= n_) return Status::kInvalidVertex;
   start_ = v;
+  asymmetric_start_pairs_ = 0;
+  for (VertexId u = 0; u < n_; ++u) asymmetric_start_pairs_ += static_cast<std::int64_t>(u != v && cost(u, v) != cost(v, u));
   return Status::kOk;
 }
 
@@ -180,7 +184,11 @@ Status Instance::setCost(VertexId from, VertexId to, Cost cost) {
   if (std::isnan(cost) || cost < 0.0) return Status::kInvalidCost;
   Cost& slot = costs_[static_cast<std::size_t>(from) * stride_ + static_cast<std::size_t>(to)];
   const Cost back = costs_[static_cast<std::size_t>(to) * stride_ + static_cast<std::size_t>(from)];
-  if (from != to) asymmetric_pairs_ += static_cast<std::int64_t>(cost != back) - static_cast<std::int64_t>(slot != back);
+  if (from != to) {
+    const std::int64_t change = static_cast<std::int64_t>(cost != back) - static_cast<std::int64_t>(slot != back);
+    asymmetric_pairs_ += change;
+    if (from == start_ || to == start_) asymmetric_start_pairs_ += change;
+  }
   slot = cost;
   return Status::kOk;
 }

@@ -80,6 +80,9 @@ class Instance {
   // True when cost(a, b) == cost(b, a) for every pair: O(1), from a count of asymmetric pairs
   // that addVertex() (always symmetric) and setCost() keep up to date.
   bool isSymmetric() const { return asymmetric_pairs_ == 0; }
+  // The same for every pair without the start vertex (an open path from the start is
+  // asymmetric only in the start's column): O(1), from the count of those pairs.
+  bool isSymmetricAwayFromStart() const { return asymmetric_pairs_ == asymmetric_start_pairs_; }
   // The same by scanning the matrix (O(n^2)), for tests.
   bool isSymmetricSlow() const;
 
@@ -107,6 +110,7 @@ class Instance {
   VertexId start_ = kNoVertex;
   Cost visit_cost_ = 0.0;
   std::int64_t asymmetric_pairs_ = 0;  // unordered pairs {a, b} with cost(a, b) != cost(b, a)
+  std::int64_t asymmetric_start_pairs_ = 0;  // those of them with the start vertex
   std::vector<Cost> costs_;
   std::vector<Point3> points_;
   std::vector<std::uint8_t> has_point_;

@@ -62,6 +62,9 @@ struct SolverConfig {
   // removal and repair, and whether its temperature follows Solver's schedule (else constant).
   double cover_double_bridge = 0.5;
   bool cover_anneal = true;
+  // CoverSolver only, for tests: at every read of its cached tour edges (and of a mirrored cost),
+  // compare them with the matrix and count what differs (CoverSolver::cacheChecks()).
+  bool cover_check_cache = false;
 };
 
 struct SolveResult {

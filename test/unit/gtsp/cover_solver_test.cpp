@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 #include <vector>
 
 #include "core/exec/alloc_hooks.hpp"
@@ -194,6 +195,57 @@ TEST(GtspCoverSolver, AVisitCostPrefersFewerStopsThatSeeMore) {
       EXPECT_EQ(r.tour[1], shared);
     }
   }
+}
+
+TEST(GtspCoverSolver, CachedTourEdgesAndMirroredCostsStayTrue) {
+  // The solver caches its tour's edge costs and, on an open path (mirrored but for edges into
+  // the start), reads an insertion's costs from the inserted vertex's row. With the check on it
+  // compares each cached value with the matrix wherever it reads one: through construction,
+  // warm starts, long solves (perturbation, rejection, 2-opt), lazy edge updates that keep the
+  // costs mirrored and one that does not.
+  const Scene scene = makeScene(50, 120, 15.0, 21);
+  Instance inst(cap(400, 64, 8000));
+  buildCovering(scene, inst);
+  VertexId start = kNoVertex;
+  ASSERT_EQ(inst.addStartVertex(Point3{50, 50, 5}, &start), Status::kOk);
+  ASSERT_EQ(inst.addVisitCost(4.0), Status::kOk);
+  ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  ASSERT_TRUE(inst.isSymmetricAwayFromStart());
+  SolverConfig c = config(cap(400, 64, 8000), 9);
+  c.cover_check_cache = true;
+  CoverSolver solver(c);
+  ASSERT_EQ(solver.load(inst), Status::kOk);
+  std::uint64_t compared = 0;
+  for (std::uint64_t work : {100'000ull, 400'000ull}) {
+    exec::Budget budget = exec::Budget::work(work);
+    const SolveResult r = solver.solve(budget);
+    ASSERT_EQ(r.status, Status::kOk);
+    EXPECT_EQ(inst.checkTour(r.tour), Status::kOk);
+    EXPECT_NEAR(r.cost, inst.tourCost(r.tour), 1e-6);
+    EXPECT_EQ(solver.cacheChecks().wrong, 0u);
+    EXPECT_GT(solver.cacheChecks().compared, compared);
+    compared = solver.cacheChecks().compared;
+  }
+  // Lazy updates: a tour edge made longer both ways (still mirrored), then one direction only.
+  const std::vector<VertexId> tour(solver.bestTour().begin(), solver.bestTour().end());
+  ASSERT_GE(tour.size(), 4u);
+  const VertexId a = tour[1], b = tour[2], e = tour[3];
+  for (const auto& [from, to, cost] : {std::tuple{a, b, inst.cost(a, b) + 30.0}, std::tuple{b, a, inst.cost(a, b) + 30.0},
+                                       std::tuple{b, e, inst.cost(b, e) + 50.0}}) {
+    ASSERT_EQ(inst.setCost(from, to, cost), Status::kOk);
+    ASSERT_EQ(solver.updateCost(from, to, cost), Status::kOk);
+    exec::Budget budget = exec::Budget::work(200'000);
+    const SolveResult r = solver.solve(budget);
+    EXPECT_EQ(inst.checkTour(r.tour), Status::kOk);
+    EXPECT_NEAR(r.cost, inst.tourCost(r.tour), 1e-6);
+    EXPECT_EQ(solver.cacheChecks().wrong, 0u);
+  }
+  EXPECT_FALSE(inst.isSymmetricAwayFromStart());
+  ASSERT_EQ(solver.warmStartPartial(tour), Status::kOk);
+  exec::Budget budget = exec::Budget::work(200'000);
+  EXPECT_EQ(inst.checkTour(solver.solve(budget).tour), Status::kOk);
+  EXPECT_EQ(solver.cacheChecks().wrong, 0u);
+  EXPECT_GT(solver.cacheChecks().compared, compared);
 }
 
 TEST(GtspCoverSolver, StartVertexAndDegenerateInputs) {

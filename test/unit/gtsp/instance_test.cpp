@@ -63,6 +63,50 @@ TEST(GtspInstance, SymmetryCountMatchesAFullScan) {
   }
 }
 
+// Every pair without the start mirrored (what an open path from the start keeps), by a scan.
+bool symmetricAwayFromStartSlow(const Instance& inst) {
+  for (VertexId a = 0; a < inst.vertexCount(); ++a) {
+    for (VertexId b = 0; b < a; ++b) {
+      if (a != inst.startVertex() && b != inst.startVertex() && inst.cost(a, b) != inst.cost(b, a)) return false;
+    }
+  }
+  return true;
+}
+
+TEST(GtspInstance, SymmetryAwayFromTheStartMatchesAScan) {
+  // isSymmetricAwayFromStart() (the cover solver reads an insertion's edges from one row when it
+  // holds) is O(1) from a second count; it must agree with a scan through an open path, edits of
+  // the start's edges and of others, and a start that moves to a vertex with asymmetric edges.
+  Instance inst(cap(12, 12));
+  for (int v = 0; v < 9; ++v) ASSERT_EQ(inst.addVertex(v % 3, Point3{double(v), double(v * v % 7), 0}), Status::kOk);
+  VertexId start = kNoVertex;
+  ASSERT_EQ(inst.addStartVertex(Point3{1, 1, 1}, &start), Status::kOk);
+  ASSERT_EQ(inst.addVisitCost(2.0), Status::kOk);
+  ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  EXPECT_FALSE(inst.isSymmetric());
+  EXPECT_TRUE(inst.isSymmetricAwayFromStart());
+  std::uint32_t x = 777u;
+  int away_broken = 0;
+  for (int step = 0; step < 600; ++step) {
+    x = x * 1664525u + 1013904223u;
+    const VertexId a = static_cast<VertexId>((x >> 8) % 10), b = static_cast<VertexId>((x >> 16) % 10);
+    const Cost c = (x >> 28) < 2 ? kInfiniteCost : static_cast<double>((x >> 24) % 4);
+    if (step % 50 == 49) {
+      ASSERT_EQ(inst.setStartVertex(a), Status::kOk);
+    } else if ((x >> 4) % 3 == 0) {
+      ASSERT_EQ(inst.setSymmetricCost(a, b, c), Status::kOk);
+    } else {
+      ASSERT_EQ(inst.setCost(a, b, c), Status::kOk);
+    }
+    ASSERT_EQ(inst.isSymmetricAwayFromStart(), symmetricAwayFromStartSlow(inst)) << step;
+    ASSERT_EQ(inst.isSymmetric(), inst.isSymmetricSlow()) << step;
+    away_broken += inst.isSymmetricAwayFromStart() ? 0 : 1;
+  }
+  EXPECT_GT(away_broken, 0);  // the edits did break it at times
+  inst.reset(ClusterModel::kCovering);
+  EXPECT_TRUE(inst.isSymmetricAwayFromStart());
+}
+
 TEST(GtspInstance, StartVertexGetsItsOwnClusterAndOpenPathZeroesReturnEdges) {
   Instance inst(cap(8, 4));
   ASSERT_EQ(inst.addVertex(0, Point3{1, 0, 0}), Status::kOk);
