@@ -154,7 +154,7 @@ constexpr std::array kSchema{
     floatParam(GATSBI_PARAM(planner, replan_period_s), "s", 10.0, 0.5, 600.0,
                "Replan period RPT: a plan is flown at most this long before replanning."),
     intParam(GATSBI_PARAM(planner, gtsp_budget_ms), "ms", 300, 1, 60000,
-             "Work budget of one GTSP solve, in ms of the reference x86-64 core (320 000 edge evaluations a ms); the best tour so far is used when it runs out, and each frame's slice still bounds it."),
+             "Budget of one GTSP solve: in flight this many ms of computation, and at most 320 000 edge evaluations a ms (the reference x86-64 core's rate on a matrix that fits its cache; the SITL counts those only, to stay reproducible); the best tour so far is used when it runs out, and each frame's slice still bounds it."),
     intParam(GATSBI_PARAM(planner, rrt_budget_ms), "ms", 200, 1, 60000,
              "Time budget of one RRT* query; the best path so far is used when it runs out."),
     floatParam(GATSBI_PARAM(planner, rrt_reverse_ratio), "ratio", 0.5, 0.0, 2.0,

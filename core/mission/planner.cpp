@@ -428,13 +428,19 @@ void InspectionPlanner::step(exec::Budget& budget) {
     case Stage::kSolve: {
       const std::uint64_t left = settings_.gtsp_work_units > solve_work_ ? settings_.gtsp_work_units - solve_work_ : 0;
       exec::Budget slice = budget.sliceFine(left, settings_.gtsp_units_per_work_unit);
+      const bool timed = budget.hasDeadline();
+      const exec::TimeUs t0_us = timed ? budget.clock()->nowUs() : 0;
       const gtsp::SolveResult r = solver_->solve(slice);
+      if (timed) solve_us_ += budget.clock()->nowUs() - t0_us;
       budget.chargeFine(slice.workUsed(), settings_.gtsp_units_per_work_unit);
       solve_work_ += std::max<std::uint64_t>(slice.workUsed(), 1);
       if (r.status != gtsp::Status::kOk) {
         ++counters_.build_failures;
         stage_ = Stage::kFrontier;
       } else if (solve_work_ >= settings_.gtsp_work_units) {
+        stage_ = Stage::kSnapshot;
+      } else if (timed && solve_us_ >= settings_.gtsp_time_us) {
+        ++counters_.solves_time_capped;
         stage_ = Stage::kSnapshot;
       }
       break;
@@ -538,6 +544,7 @@ void InspectionPlanner::stepBuild() {
     if (solver_->load(instance_) == gtsp::Status::kOk) {
       warmStartFromTour();
       solve_work_ = 0;
+      solve_us_ = 0;
       stage_ = Stage::kSolve;
       return;
     }
@@ -1217,14 +1224,14 @@ std::size_t InspectionPlanner::describe(std::span<char> out) const {
   const int n = std::snprintf(
       out.data(), out.size(),
       "stage=%.*s iterations=%llu legs=%llu frontier_legs=%llu skipped=%llu blacklisted=%llu lazy_updates=%llu "
-      "lazy_failures=%llu leg_failures=%llu stops_deferred=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
+      "lazy_failures=%llu leg_failures=%llu stops_deferred=%llu solves_time_capped=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
       "infra_truncated=%llu finish=\"%s\"",
       static_cast<int>(toString(stage_).size()), toString(stage_).data(), static_cast<unsigned long long>(counters_.iterations),
       static_cast<unsigned long long>(counters_.legs), static_cast<unsigned long long>(counters_.frontier_legs),
       static_cast<unsigned long long>(counters_.viewpoints_skipped), static_cast<unsigned long long>(counters_.blacklisted),
       static_cast<unsigned long long>(counters_.lazy_updates), static_cast<unsigned long long>(counters_.lazy_leg_failures),
       static_cast<unsigned long long>(counters_.leg_plan_failures), static_cast<unsigned long long>(counters_.stops_deferred),
-      static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.leg_checks),
+      static_cast<unsigned long long>(counters_.solves_time_capped), static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.leg_checks),
       static_cast<unsigned long long>(counters_.legs_blocked), static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
       uninspectable_.size(), static_cast<unsigned long long>(counters_.infrastructure_truncated), finish_reason_.c_str());
   return n < 0 ? 0 : std::min(static_cast<std::size_t>(n), out.size() - 1);

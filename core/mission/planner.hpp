@@ -74,6 +74,11 @@ struct PlannerSettings {
   // units per unit of the executive's, so that in lockstep it takes the simulated time it would
   // take in flight. 1: the same units (tests that set gtsp_work_units directly).
   std::uint64_t gtsp_units_per_work_unit = 1;
+  // In flight (budgets with a deadline) the solve also ends once its calls have taken this long
+  // on the budget's clock: an evaluation costs more than the calibration's few ns when the matrix
+  // does not fit the cache (inspection_world's 3000 vertices: 3-5 x). Lockstep budgets count work
+  // only, so SITL runs stay reproducible. planner.gtsp_budget_ms; default: no time limit.
+  exec::TimeUs gtsp_time_us = exec::Budget::kNoDeadline;
   std::uint64_t leg_work_units = 2'000'000;    // per leg plan (RRT* + shortcut)
   std::uint64_t lazy_work_units = 6'000'000;   // per lazy evaluation
   // Planning bounds (the geofence around home, known once the vehicle reports it), ENU metres.
@@ -181,6 +186,7 @@ struct PlannerCounters {
   std::uint64_t captures = 0;
   std::uint64_t capture_queue_overflow = 0;
   std::uint64_t build_failures = 0;
+  std::uint64_t solves_time_capped = 0;   // solves ended by gtsp_time_us before their work budget (flight)
   std::uint64_t escapes = 0;
   std::uint64_t reopened_voxels = 0;      // BI voxels made BN again: every inspected face since seen covered
   // Queries of the map's infrastructure (reopening, frontier targets, the finish list) that filled
@@ -378,6 +384,7 @@ class InspectionPlanner final : public LegSource {
   double mission_start_s_ = -1.0;
   double iteration_start_s_ = 0.0;
   std::uint64_t solve_work_ = 0;
+  exec::TimeUs solve_us_ = 0;  // the iteration's solve calls on their budgets' clock (deadline budgets only)
   double iteration_wall_s_ = 0.0;
   double max_iteration_s_ = 0.0;
   double total_compute_s_ = 0.0;

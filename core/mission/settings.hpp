@@ -56,6 +56,7 @@ inline PlannerSettings plannerSettingsFromParams(const config::Params& p, std::u
   s.replan_period_s = p.planner.replan_period_s;
   s.gtsp_units_per_work_unit = gtsp_units_per_work_unit;
   s.gtsp_work_units = static_cast<std::uint64_t>(p.planner.gtsp_budget_ms) * work_units_per_ms * gtsp_units_per_work_unit;
+  s.gtsp_time_us = static_cast<exec::TimeUs>(p.planner.gtsp_budget_ms) * 1000;
   // RRT* counts an iteration (a nearest-neighbour query, a steer, collision checks: ~10 us) as
   // one unit, so its millisecond budget converts at 1/100 of the solvers' rate.
   // A search from the goal, when the one from the start finds nothing, comes on top of the

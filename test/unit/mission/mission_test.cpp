@@ -1,5 +1,6 @@
 // core/mission pieces that do not need a flight: the route source, the flown-space set, the map
 // seen by the motion module and the escape from a blocked start.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -669,9 +670,6 @@ TEST(InspectionPlanner, BacksOutAlongTheFlownTrackWhenItPassedCloserThanTheClear
   EXPECT_GE((leg.stop.position_enu_m - r.v.position_enu_m).norm(), r.s.retreat_m);
 }
 
-// The GTSP solve counts edge evaluations; the executive's budget counts coarser units. With
-// gtsp_units_per_work_unit = 32 a frame's budget buys 32 times as many evaluations, so the same
-// solve spans a 32nd of the frames, and each frame is charged about its budget, not 32 times it.
 // A cell under an overhang, next to the ground (meshFlat: a wall's lower row no beam had hit, under
 // the row above): the 26 lattice directions see it level (the clearance meets the ground) or from
 // 35-45 degrees up (the overhang is in the way). Shallow looks inside the LiDAR's vertical field
@@ -903,11 +901,27 @@ TEST(InspectionPlanner, ReplansFromWhatIsLeftOfTheTourItIsFlying) {
   EXPECT_EQ(iterations, 2);
 }
 
-std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged) {
+// The GTSP solve counts edge evaluations; the executive's budget counts coarser units. With
+// gtsp_units_per_work_unit = 32 a frame's budget buys 32 times as many evaluations, so the same
+// solve spans a 32nd of the frames, and each frame is charged about its budget, not 32 times it.
+// step_us > 0: flight's budgets, with a deadline on a clock that advances step_us a reading, and
+// the solve's time capped at gtsp_time_us = cap_us.
+struct TickingClock final : exec::Clock {
+  exec::TimeUs step_us = 0;
+  mutable exec::TimeUs now_us = 0;
+  exec::TimeUs nowUs() const override { return now_us += step_us; }
+  void waitUntilUs(exec::TimeUs t_us) override { now_us = std::max(now_us, t_us); }
+};
+
+std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged, exec::TimeUs step_us = 0,
+                          exec::TimeUs cap_us = 0, std::uint64_t* time_capped = nullptr) {
   const auto m = inspect::test::mapWallScene(1.0);
   PlannerSettings s = wallSceneSettings();
   s.gtsp_units_per_work_unit = per;
   s.gtsp_work_units = 640'000;
+  TickingClock clock;
+  clock.step_us = step_us;
+  if (step_us > 0) s.gtsp_time_us = cap_us;
   InspectionPlanner p(s, *m);
   VehicleView v = wallSceneVehicle();
   p.observe(v);
@@ -919,7 +933,7 @@ std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged) {
        ++frame) {
     v.t_s += 0.01;
     (void)p.nextLeg(v, leg);  // asks for a leg: starts the first iteration
-    exec::Budget b = exec::Budget::work(20'000);
+    exec::Budget b = step_us > 0 ? exec::Budget(&clock, clock.nowUs() + 1'000'000'000, 20'000) : exec::Budget::work(20'000);
     const bool solving = p.stage() == Stage::kSolve;
     p.step(b);
     if (solving) {
@@ -927,6 +941,7 @@ std::uint64_t solveFrames(std::uint64_t per, std::uint64_t& most_charged) {
       most_charged = std::max(most_charged, b.workUsed());
     }
   }
+  if (time_capped != nullptr) *time_capped = p.counters().solves_time_capped;
   return frames;
 }
 
@@ -942,6 +957,25 @@ TEST(InspectionPlanner, TheSolveChargesTheExecutiveInItsOwnUnits) {
   EXPECT_LT(charged_1, 20'000u + 2'048u);
   EXPECT_LE(charged_32, 20'000u + 2'048u / 32 + 1);  // rounded up
   EXPECT_GT(charged_32, 20'000u / 2) << "the solve's evaluations are charged, scaled";
+}
+
+TEST(InspectionPlanner, InFlightTheSolveAlsoStopsAtItsTime) {
+  // Flight's budgets carry a deadline: the solve ends when its calls have taken gtsp_time_us on
+  // the budget's clock, even with work left (the matrix out of cache makes evaluations slow), and
+  // says so in a counter; in lockstep (no deadline) only the work counts.
+  std::uint64_t charged = 0, capped = 0;
+  const std::uint64_t frames_work = solveFrames(1, charged, 0, 0, &capped);
+  EXPECT_EQ(capped, 0u);
+  // 1 ms a clock reading, 40 ms: about 20 of the solver's polls (it reads the clock twice in one).
+  const std::uint64_t frames_timed = solveFrames(1, charged, 1'000, 40'000, &capped);
+  EXPECT_EQ(capped, 1u);
+  EXPECT_GE(frames_work, 30u);
+  EXPECT_GE(frames_timed, 1u);
+  EXPECT_LT(frames_timed, frames_work / 2);
+  // A time cap longer than the work takes (1 us a reading, 1 s) leaves the solve to its work budget.
+  const std::uint64_t frames_slow_clock = solveFrames(1, charged, 1, 1'000'000, &capped);
+  EXPECT_EQ(capped, 0u);
+  EXPECT_EQ(frames_slow_clock, frames_work);
 }
 
 }  // namespace
