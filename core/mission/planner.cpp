@@ -785,10 +785,25 @@ void InspectionPlanner::stepTourLeg(exec::Budget& budget) {
   stage_ = Stage::kIdle;  // replan (the next step begins an iteration)
 }
 
+bool InspectionPlanner::stopCoveredLater(std::size_t index) const {
+  return coveredByLaterStops(std::span<const TourStop>(tour_), std::span<const inspect::FaceRef>(tour_faces_), index,
+                             [this](const map::VoxelIndex& v) { return map_.label(v) == map::Label::kInfraUninspected; });
+}
+
 void InspectionPlanner::serveTourLeg(exec::Budget& budget) {
-  while (tour_next_ < tour_.size() && (tour_[tour_next_].deferred || !stopStillUseful(tour_[tour_next_]))) {
-    if (!tour_[tour_next_].deferred) ++counters_.viewpoints_skipped;
-    ++tour_next_;
+  while (tour_next_ < tour_.size()) {
+    const TourStop& next = tour_[tour_next_];
+    if (next.deferred) {
+      ++tour_next_;
+    } else if (!stopStillUseful(next)) {
+      ++counters_.viewpoints_skipped;
+      ++tour_next_;
+    } else if (settings_.skip_stops_covered_later && stopCoveredLater(tour_next_)) {
+      ++counters_.stops_covered_later;
+      ++tour_next_;
+    } else {
+      break;
+    }
   }
   if (tour_next_ >= tour_.size()) return;
   const TourStop& s = tour_[tour_next_++];
@@ -1224,14 +1239,14 @@ std::size_t InspectionPlanner::describe(std::span<char> out) const {
   const int n = std::snprintf(
       out.data(), out.size(),
       "stage=%.*s iterations=%llu legs=%llu frontier_legs=%llu skipped=%llu blacklisted=%llu lazy_updates=%llu "
-      "lazy_failures=%llu leg_failures=%llu stops_deferred=%llu solves_time_capped=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
+      "lazy_failures=%llu leg_failures=%llu stops_deferred=%llu stops_covered_later=%llu solves_time_capped=%llu retreats=%llu leg_checks=%llu legs_blocked=%llu captures=%llu booked_faces=%llu uninspectable=%zu "
       "infra_truncated=%llu finish=\"%s\"",
       static_cast<int>(toString(stage_).size()), toString(stage_).data(), static_cast<unsigned long long>(counters_.iterations),
       static_cast<unsigned long long>(counters_.legs), static_cast<unsigned long long>(counters_.frontier_legs),
       static_cast<unsigned long long>(counters_.viewpoints_skipped), static_cast<unsigned long long>(counters_.blacklisted),
       static_cast<unsigned long long>(counters_.lazy_updates), static_cast<unsigned long long>(counters_.lazy_leg_failures),
       static_cast<unsigned long long>(counters_.leg_plan_failures), static_cast<unsigned long long>(counters_.stops_deferred),
-      static_cast<unsigned long long>(counters_.solves_time_capped), static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.leg_checks),
+      static_cast<unsigned long long>(counters_.stops_covered_later), static_cast<unsigned long long>(counters_.solves_time_capped), static_cast<unsigned long long>(counters_.retreats), static_cast<unsigned long long>(counters_.leg_checks),
       static_cast<unsigned long long>(counters_.legs_blocked), static_cast<unsigned long long>(counters_.captures), static_cast<unsigned long long>(book_.counters().faces_inspected),
       uninspectable_.size(), static_cast<unsigned long long>(counters_.infrastructure_truncated), finish_reason_.c_str());
   return n < 0 ? 0 : std::min(static_cast<std::size_t>(n), out.size() - 1);

@@ -63,6 +63,9 @@ struct PlannerSettings {
   // flown to first), kept in order and repaired (TourSolver::warmStartPartial), instead of a
   // construction from scratch: the receding horizon then keeps its course between iterations.
   bool warm_start = true;
+  // A tour stop whose voxels still to inspect are all planned for a later stop is passed over
+  // (the covering solver's drop of a redundant vertex, done again after the pictures since).
+  bool skip_stops_covered_later = true;
   gtsp::SolverConfig solver;          // capacity filled in from max_gtsp_vertices
   motion::PlannerConfig legs;         // RRT* + shortcut per leg
   motion::CheckerConfig checker;
@@ -205,6 +208,7 @@ struct PlannerCounters {
   std::uint64_t retreats = 0;             // legs back along the track out of a pocket (stuck_failures)
   std::uint64_t voxels_given_up = 0;      // BN voxels left out after max_voxel_misses missed pictures
   std::uint64_t budget_strikes = 0;       // leg plans out of budget that did not blacklist their stop
+  std::uint64_t stops_covered_later = 0;  // tour stops passed over: a later stop plans every voxel they still had (skip_stops_covered_later)
   std::uint64_t stops_deferred = 0;       // tour stops left to the next iteration after a leg found no path (deferStopsLike)
   std::uint64_t pockets_blacklisted = 0;  // 4x4x4-voxel blocks whose lattice points all went (two stops there with no path)
   std::uint64_t reversed_legs = 0;        // legs found by the search from the goal after the one from the start found none
@@ -254,6 +258,31 @@ struct FrontierLook {
 };
 std::optional<Eigen::Vector3d> frontierVantage(const map::SemanticMap& map, const map::VoxelIndex& cell, const Eigen::Vector3d& prefer,
                                                const Eigen::Vector3d& vehicle_enu_m, const FrontierLook& look, exec::Budget& budget);
+
+// Whether every voxel stop `index` of a tour still has to inspect (still_to_inspect(voxel)) is
+// planned for a later stop too: a picture stop (not `observe`) not left to the next iteration (not
+// `deferred`). False for an observation stop and for a stop with nothing left (skipped anyway).
+// Stop: voxel_begin, voxel_count (its planned faces in `faces`), observe, deferred.
+template <class Stop, class StillToInspect>
+bool coveredByLaterStops(std::span<const Stop> stops, std::span<const inspect::FaceRef> faces, std::size_t index,
+                         const StillToInspect& still_to_inspect) {
+  const Stop& s = stops[index];
+  if (s.observe) return false;
+  bool any = false;
+  for (std::int32_t i = 0; i < s.voxel_count; ++i) {
+    const map::VoxelIndex v = faces[static_cast<std::size_t>(s.voxel_begin + i)].voxel;
+    if (!still_to_inspect(v)) continue;
+    any = true;
+    bool later = false;
+    for (std::size_t j = index + 1; j < stops.size() && !later; ++j) {
+      const Stop& t = stops[j];
+      if (t.observe || t.deferred) continue;
+      for (std::int32_t k = 0; k < t.voxel_count && !later; ++k) later = faces[static_cast<std::size_t>(t.voxel_begin + k)].voxel == v;
+    }
+    if (!later) return false;
+  }
+  return any;
+}
 
 class InspectionPlanner final : public LegSource {
  public:
@@ -332,6 +361,9 @@ class InspectionPlanner final : public LegSource {
   // Plans vehicle -> goal into pending_leg_ (true on success).
   bool planLegTo(const Eigen::Vector3d& goal, exec::Budget& budget);
   bool stopStillUseful(const TourStop& s) const;
+  // Every voxel the stop still has to inspect is planned for a later stop of the tour too
+  // (pictures since the solve took the rest): flying there would do only what that stop does.
+  bool stopCoveredLater(std::size_t index) const;
   // A leg plan failed: counts towards being stuck; true when the goal is to blame (blacklist it).
   bool blameGoal(inspect::PositionKey key);
   // Blacklists a blamed stop's position, with its neighbourhood and (polar) its pocket's block; a

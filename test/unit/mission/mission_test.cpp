@@ -893,6 +893,32 @@ std::uint64_t warmStartsOverTwoIterations(bool warm_start, std::int32_t& iterati
   return p.counters().warm_starts;
 }
 
+TEST(CoveredByLaterStops, PassesOverAStopOnlyWhenALaterPictureStopPlansAllItHasLeft) {
+  struct S {
+    std::int32_t voxel_begin, voxel_count;
+    bool observe, deferred;
+  };
+  const auto f = [](int i) { return inspect::FaceRef{map::VoxelIndex{i, 0, 0}, map::Face{}}; };
+  // Stop 0 plans voxels 1, 2, 3; stop 1 plans 2; stop 2 (an observation stop) plans 3; stop 3
+  // (deferred) plans 3; stop 4 plans 1 and 3.
+  const std::vector<inspect::FaceRef> faces = {f(1), f(2), f(3), f(2), f(3), f(3), f(1), f(3)};
+  std::vector<S> stops = {{0, 3, false, false}, {3, 1, false, false}, {4, 1, true, false}, {5, 1, false, true}, {6, 2, false, false}};
+  std::vector<int> left = {1, 2, 3};
+  const auto pending = [&](const map::VoxelIndex& v) { return std::find(left.begin(), left.end(), v.i) != left.end(); };
+  const auto covered = [&](std::size_t i) { return coveredByLaterStops(std::span<const S>(stops), std::span<const inspect::FaceRef>(faces), i, pending); };
+  EXPECT_TRUE(covered(0));   // 1 and 3 at stop 4, 2 at stop 1
+  stops[4].voxel_count = 1;  // stop 4 plans only 1: 3 is planned later only by the observation and the deferred stop
+  EXPECT_FALSE(covered(0));
+  left = {1, 2};             // a picture took 3
+  EXPECT_TRUE(covered(0));
+  EXPECT_FALSE(covered(1));  // 2: nothing later plans it
+  left = {};
+  EXPECT_FALSE(covered(0));  // nothing left: not this rule's to skip
+  left = {3};
+  EXPECT_FALSE(covered(2));  // an observation stop is never passed over
+  EXPECT_FALSE(covered(4));  // the last stop
+}
+
 TEST(InspectionPlanner, ReplansFromWhatIsLeftOfTheTourItIsFlying) {
   std::int32_t iterations = 0;
   EXPECT_EQ(warmStartsOverTwoIterations(true, iterations), 1u);
