@@ -825,7 +825,7 @@ int main(int argc, char** argv) {
       << ", \"blocked_retreats\": " << pl->counters().blocked_retreats
 
       << ", \"observe_legs\": " << pl->counters().observe_legs
-      << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"pockets_blacklisted\": " << pl->counters().pockets_blacklisted << ", \"stops_deferred\": " << pl->counters().stops_deferred << ", \"solves_time_capped\": " << pl->counters().solves_time_capped << ", \"reversed_legs\": " << pl->counters().reversed_legs << ", \"voxels_given_up\": " << pl->counters().voxels_given_up << ", \"skipped\": " << pl->counters().viewpoints_skipped
+      << ", \"budget_strikes\": " << pl->counters().budget_strikes << ", \"pockets_blacklisted\": " << pl->counters().pockets_blacklisted << ", \"stops_deferred\": " << pl->counters().stops_deferred << ", \"stops_covered_later\": " << pl->counters().stops_covered_later << ", \"solves_time_capped\": " << pl->counters().solves_time_capped << ", \"reversed_legs\": " << pl->counters().reversed_legs << ", \"voxels_given_up\": " << pl->counters().voxels_given_up << ", \"skipped\": " << pl->counters().viewpoints_skipped
       << ", \"last_leg_failure\": " << jsonString(motion::toString(pl->counters().last_leg_failure)) << ", \"leg_failures_by_reason\": {";
     bool first_reason = true;
     for (std::size_t s = 0; s < mission::kPlanStatusCount; ++s) {
