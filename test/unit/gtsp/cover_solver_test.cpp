@@ -61,6 +61,17 @@ void buildCovering(const Scene& s, Instance& inst) {
   for (std::size_t i = 0; i < s.views.size(); ++i) ASSERT_EQ(inst.addCoveringVertex(s.sees[i], s.views[i]), Status::kOk);
 }
 
+// The mission planner's shape: the scene's covering instance, a start vertex at (50, 50, 5), a
+// cost per visit, an open path from the start. Returns the start vertex.
+VertexId buildOpenPath(const Scene& s, Instance& inst, double visit_m) {
+  buildCovering(s, inst);
+  VertexId start = kNoVertex;
+  EXPECT_EQ(inst.addStartVertex(Point3{50, 50, 5}, &start), Status::kOk);
+  EXPECT_EQ(inst.addVisitCost(visit_m), Status::kOk);
+  EXPECT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  return start;
+}
+
 void buildPartition(const Scene& s, Instance& inst) {
   inst.reset(ClusterModel::kPartition);
   for (std::size_t i = 0; i < s.views.size(); ++i) {
@@ -127,10 +138,7 @@ TEST(GtspCoverSolver, PartialWarmStartKeepsTheOrderAndRepairsTheRest) {
   // repaired to cover the clusters it does not.
   const Scene scene = makeScene(40, 100, 15.0, 11);
   Instance inst(cap(256, 64, 4000));
-  buildCovering(scene, inst);
-  VertexId start = kNoVertex;
-  ASSERT_EQ(inst.addStartVertex(Point3{50, 50, 5}, &start), Status::kOk);
-  ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  const VertexId start = buildOpenPath(scene, inst, 0.0);
   CoverSolver solver(config(cap(256, 64, 4000), 3));
   const VertexId order[] = {7, 3, 7, -1, 90, start, 12, 1000};  // a repeat, out of range, the start
   EXPECT_EQ(solver.warmStartPartial(order), Status::kNotLoaded);
@@ -205,11 +213,7 @@ TEST(GtspCoverSolver, CachedTourEdgesAndMirroredCostsStayTrue) {
   // costs mirrored and one that does not.
   const Scene scene = makeScene(50, 120, 15.0, 21);
   Instance inst(cap(400, 64, 8000));
-  buildCovering(scene, inst);
-  VertexId start = kNoVertex;
-  ASSERT_EQ(inst.addStartVertex(Point3{50, 50, 5}, &start), Status::kOk);
-  ASSERT_EQ(inst.addVisitCost(4.0), Status::kOk);
-  ASSERT_EQ(inst.makeOpenPathFromStart(), Status::kOk);
+  buildOpenPath(scene, inst, 4.0);
   ASSERT_TRUE(inst.isSymmetricAwayFromStart());
   SolverConfig c = config(cap(400, 64, 8000), 9);
   c.cover_check_cache = true;
