@@ -132,8 +132,6 @@ void CoverSolver::recomputePrefix() {
   }
 }
 
-// Cheapest place for v in the tour without the vertex at position skip (-1: none). Returns the
-// added cost; after is the vertex to insert behind (kNoVertex for an empty tour).
 void CoverSolver::ensureEdges() {
   if (edges_ok_) {
     if (config_.cover_check_cache) checkCache(kNoVertex);
@@ -162,6 +160,8 @@ double CoverSolver::removalGain(std::int32_t p) const {
   return len_ == 2 ? out : out - d(at(p - 1), at(p + 1));
 }
 
+// Cheapest place for v in the tour without the vertex at position skip (-1: none). Returns the
+// added cost; after is the vertex to insert behind (kNoVertex for an empty tour).
 double CoverSolver::insertion(std::int32_t v, std::int32_t skip, std::int32_t& after) {
   after = kNoVertex;
   const std::int32_t others = len_ - (skip >= 0 ? 1 : 0);
