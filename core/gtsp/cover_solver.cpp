@@ -94,18 +94,11 @@ Status CoverSolver::load(const Instance& instance) {
     const Status reach = instance.validate();
     if (reach != Status::kOk) return reach;
   }
-  symmetric_ = true;
-  for (VertexId a = 0; a < n_ && symmetric_; ++a) {
-    for (VertexId b = a + 1; b < n_; ++b) {
-      if (d(a, b) != d(b, a)) {
-        symmetric_ = false;
-        break;
-      }
-    }
-  }
   start_ = instance.startVertex();
-  // The instance's count is of its costs; the copy differs only on the diagonal (0) and where
-  // they are infinite (the penalty both ways), so the property carries over.
+  // The instance's counts are of its costs; the copy differs only on the diagonal (0) and where
+  // they are infinite (the penalty both ways), so both properties carry over (O(1), no scan of
+  // the transposed matrix: a cache miss per pair on a symmetric 3000-vertex instance).
+  symmetric_ = instance.isSymmetric();
   mirror_ = instance.isSymmetricAwayFromStart();
   asym_away_ = mirror_ ? 0 : -1;
   instance_ = &instance;
