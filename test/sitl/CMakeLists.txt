@@ -14,3 +14,8 @@ add_test(NAME sitl_compare_runs
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare_runs_test.sh ${PROJECT_SOURCE_DIR}/tools/sitl/compare_runs.py
                  ${CMAKE_CURRENT_BINARY_DIR}/work_compare)
 set_tests_properties(sitl_compare_runs PROPERTIES PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 60)
+# A setting over planner seeds against the oracle (tools/sitl/seed_sweep.py) on the small block.
+add_test(NAME sitl_seed_sweep
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/seed_sweep_test.sh $<TARGET_FILE:gatsbi-sitl> ${PROJECT_SOURCE_DIR}/tools/sitl/seed_sweep.py
+                 ${PROJECT_SOURCE_DIR}/tools/sitl/compare_runs.py ${CMAKE_CURRENT_BINARY_DIR}/work_seed_sweep ${PROJECT_SOURCE_DIR}/config)
+set_tests_properties(sitl_seed_sweep PROPERTIES PASS_REGULAR_EXPRESSION "PASS bad arguments" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 240)
