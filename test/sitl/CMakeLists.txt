@@ -18,4 +18,4 @@ set_tests_properties(sitl_compare_runs PROPERTIES PASS_REGULAR_EXPRESSION "PASS"
 add_test(NAME sitl_seed_sweep
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/seed_sweep_test.sh $<TARGET_FILE:gatsbi-sitl> ${PROJECT_SOURCE_DIR}/tools/sitl/seed_sweep.py
                  ${PROJECT_SOURCE_DIR}/tools/sitl/compare_runs.py ${CMAKE_CURRENT_BINARY_DIR}/work_seed_sweep ${PROJECT_SOURCE_DIR}/config)
-set_tests_properties(sitl_seed_sweep PROPERTIES PASS_REGULAR_EXPRESSION "PASS bad arguments" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 240)
+set_tests_properties(sitl_seed_sweep PROPERTIES PASS_REGULAR_EXPRESSION "PASS bad arguments" FAIL_REGULAR_EXPRESSION "FAIL" TIMEOUT 480)

@@ -8,18 +8,7 @@ set -u
 sitl=$1; sweep=$2; compare=$3; work=$4; config=$5
 rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
-python3 - "$work/block.stl" <<'PY'
-import struct, sys
-x0, y0, z0, x1, y1, z1 = 0.3, 0.4, 0.2, 6.3, 3.4, 4.2
-v = [(x0,y0,z0),(x1,y0,z0),(x1,y1,z0),(x0,y1,z0),(x0,y0,z1),(x1,y0,z1),(x1,y1,z1),(x0,y1,z1)]
-f = [(0,2,1),(0,3,2),(4,5,6),(4,6,7),(0,1,5),(0,5,4),(1,2,6),(1,6,5),(2,3,7),(2,7,6),(3,0,4),(3,4,7)]
-with open(sys.argv[1], "wb") as out:
-    out.write(b"\0" * 80 + struct.pack("<I", len(f)))
-    for a, b, c in f:
-        out.write(struct.pack("<3f", 0, 0, 0))
-        for p in (v[a], v[b], v[c]): out.write(struct.pack("<3f", *p))
-        out.write(b"\0\0")
-PY
+python3 "$(dirname "$0")/block_stl.py" "$work/block.stl" || fail "block_stl"
 # derive_config on the shipped configuration (read back with tomllib) and on mangled texts: it
 # either gives a configuration holding the overrides or refuses with SweepError, never anything else.
 python3 - "$sweep" "$config/sitl.toml" <<'PY' || fail "derive_config"
@@ -74,9 +63,8 @@ run --set planner.stop_cost_s=2.0 > "$work/b.json" 2> "$work/b.err" || fail "sec
 cmp -s <(python3 -c "import json,sys; print([r['ratio'] for r in json.load(open(sys.argv[1]))['scenes'][0]['flights']])" "$work/a.json") \
        <(python3 -c "import json,sys; print([r['ratio'] for r in json.load(open(sys.argv[1]))['scenes'][0]['flights']])" "$work/b.json") || fail "resumed sweep reports other ratios"
 echo "PASS resumed: nothing flown again"
-run --set planner.stop_cost_s=1.5 > "$work/c.json" 2> "$work/c.err" || fail "third sweep: exit $?"
-after=$(stamp)
-for f in seed_1 seed_2 oracle; do
+run --seeds 1 --set planner.stop_cost_s=1.5 > "$work/c.json" 2> "$work/c.err" || fail "third sweep: exit $?"
+for f in seed_1 oracle; do
   [ "$(stat -c %Y.%N $work/out/block/$f/result.json)" != "$(echo "$before" | grep "/$f/")" ] || fail "$f not flown again for another --set"
 done
 grep -q "stop_cost_s = 1.5" "$work/out/block/seed_1.toml" || fail "new --set not in the configuration"

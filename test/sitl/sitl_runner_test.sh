@@ -7,21 +7,7 @@ sitl=$1; case_=$2; work=$3
 rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
 # A small structure: a 6 m x 3 m x 4 m block (binary STL), off the voxel grid; raised by $2 m.
-block_stl() {
-  python3 - "$1" "${2:-0}" <<'PY'
-import struct, sys
-dz = float(sys.argv[2])
-x0, y0, z0, x1, y1, z1 = 0.3, 0.4, 0.2 + dz, 6.3, 3.4, 4.2 + dz
-v = [(x0,y0,z0),(x1,y0,z0),(x1,y1,z0),(x0,y1,z0),(x0,y0,z1),(x1,y0,z1),(x1,y1,z1),(x0,y1,z1)]
-f = [(0,2,1),(0,3,2),(4,5,6),(4,6,7),(0,1,5),(0,5,4),(1,2,6),(1,6,5),(2,3,7),(2,7,6),(3,0,4),(3,4,7)]
-with open(sys.argv[1], "wb") as out:
-    out.write(b"\0" * 80 + struct.pack("<I", len(f)))
-    for a, b, c in f:
-        out.write(struct.pack("<3f", 0, 0, 0))
-        for p in (v[a], v[b], v[c]): out.write(struct.pack("<3f", *p))
-        out.write(b"\0\0")
-PY
-}
+block_stl() { python3 "$(dirname "$0")/block_stl.py" "$1" "${2:-0}" || fail "block_stl"; }
 # The run folder seen by an outside checker: captures.csv rows, faces.csv's inspected faces and
 # their voxels against result.json.
 check_folder() {
