@@ -206,6 +206,7 @@ void Topology::setUpDetector() {
   if (!d.ok()) {
     // Fly without it, and say so (never a crash).
     writer_.writeText(io_.clock.nowUs(), log::Severity::kWarning, "detector: off: " + d.reason);
+    detector_off_reason_ = d.reason;
     // And to the ground station (MAV_SEVERITY_WARNING). Sent now, before the link is polled: the
     // frame waits in the transmit path like any other.
     (void)link_.sendStatusText(4, d.ground_text);

@@ -127,6 +127,8 @@ class Topology {
   const mission::InspectionPlanner* planner() const { return planner_.get(); }
   // The crack detector (null when it is off or its model was refused).
   const vision::DetectorTask* detector() const { return detector_ ? &detector_->task : nullptr; }
+  // Why the detector is off when its model was refused (empty when it is on or disabled).
+  const std::string& detectorOffReason() const { return detector_off_reason_; }
   map::SemanticMap& semanticMapForUpdate() { return map_; }
 
   // Writes the final counters and flushes the log.
@@ -162,6 +164,7 @@ class Topology {
   GatedTask map_gate_;
   PlannerTelemetry planner_telemetry_;
   std::unique_ptr<DetectorParts> detector_;
+  std::string detector_off_reason_;
   MapRayCaster ray_caster_;
   vision::DefectLogger defect_logger_;
   DetectorShell detector_task_;

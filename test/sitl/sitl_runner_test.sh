@@ -225,6 +225,16 @@ PY
     expect2 planner --scene arch_bridge --planner nope
     grep -q "unknown planner 'nope'" "$work/planner.err" || fail "planner message"
     expect2 images --scene arch_bridge --images some
+    # A configuration copied without the models folder beside it: the detector's model is not
+    # there, the flight goes on without it and says why (stderr and result.json).
+    src_config=${4:?config dir}
+    sitl_config_with "$src_config" "$work/nomodel" lidar_revolution_stride 2
+    block_stl "$work/block.stl"
+    "$sitl" --scene "$work/block.stl" --config "$work/nomodel/sitl.toml" --out "$work/nm" --json --no-oracle --max-sim-s 2 > "$work/nm.out" 2> "$work/nm.err"
+    grep -q "^\[sitl\] crack detector off: cannot open .*crackdet-v1.gcm.*(the flight goes on without it)$" "$work/nm.err" || fail "no detector-off line: $(head -2 $work/nm.err)"
+    [ "$(json_field "$work/nm.out" detector)" = "False" ] || fail "detector on without its model"
+    json_field "$work/nm.out" detector_off_reason | grep -q "cannot open" || fail "no detector_off_reason in result.json"
+    echo "  no model: $(grep -m1 'crack detector off' $work/nm.err)"
     echo "PASS refused"
     ;;
   *) fail "unknown case $case_" ;;

@@ -523,6 +523,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const bool topo_detector = topo.detector() != nullptr;
+  // The flight says so on its console and to the ground station; in SITL stdout is the result.
+  if (!topo.detectorOffReason().empty())
+    std::fprintf(stderr, "[sitl] %s (the flight goes on without it)\n", topo.detectorOffReason().c_str());
   auto& sched = topo.scheduler();
   constexpr std::uint32_t kWorkUnitsPerUs = 10;  // lockstep: anytime budgets in work units
   static_assert(kWorkUnitsPerUs * 1000 == firmware::kPlannerWorkUnitsPerMs, "one work-unit rate for the planner and the scheduler");
@@ -849,7 +852,9 @@ int main(int argc, char** argv) {
     r << "]";
   }
   if (!baseline_note.empty()) r << ", \"baseline\": " << jsonString(baseline_note);
-  r << ", \"detector\": " << (topo_detector ? "true" : "false") << ", \"detector_pictures\": " << ds.pictures
+  r << ", \"detector\": " << (topo_detector ? "true" : "false");
+  if (!topo.detectorOffReason().empty()) r << ", \"detector_off_reason\": " << jsonString(topo.detectorOffReason());
+  r << ", \"detector_pictures\": " << ds.pictures
     << ", \"detections\": " << ds.boxes << ", \"detections_true\": " << ds.true_boxes << ", \"detections_false\": " << ds.false_boxes
     << ", \"false_positives_per_image\": " << num(ds.pictures ? static_cast<double>(ds.false_boxes) / ds.pictures : 0.0, 3)
     << ", \"pictures_with_cracks\": " << ds.pictures_with_cracks << ", \"pictures_with_cracks_detected\": " << ds.pictures_with_cracks_detected
