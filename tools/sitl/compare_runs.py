@@ -101,12 +101,16 @@ def compare(a, b):
     return res
 
 
+def ratio_summary(ratios):
+    """n, mean, min and max of a list of ratios (None for each but n when it is empty)."""
+    return {"n": len(ratios), "mean": sum(ratios) / len(ratios) if ratios else None,
+            "min": min(ratios) if ratios else None, "max": max(ratios) if ratios else None}
+
+
 def compare_pairs(folders):
     pairs = [compare(load(a), load(b)) for a, b in zip(folders[0::2], folders[1::2])]
     ratios = [p["distance_ratio_at_equal_coverage"] for p in pairs if p["distance_ratio_at_equal_coverage"] is not None]
-    summary = {"n": len(ratios), "mean": sum(ratios) / len(ratios) if ratios else None,
-               "min": min(ratios) if ratios else None, "max": max(ratios) if ratios else None}
-    return {"pairs": pairs, "distance_ratio_at_equal_coverage": summary}
+    return {"pairs": pairs, "distance_ratio_at_equal_coverage": ratio_summary(ratios)}
 
 
 def main(argv):

@@ -8,9 +8,7 @@ with the GATSBI loop, all with the same configuration and overrides, and prints 
 the voxels inspected, the distance and `compare_runs.py`'s ratio at equal coverage, then the mean,
 the range and how many flights exceed --limit.
 
-usage: seed_sweep.py --sitl BIN --scene NAME|FILE [--scene ...] [--seeds 1-8|1,3,5] [--scene-seed N]
-                     [--config FILE] [--set SECTION.KEY=VALUE ...] [--out DIR] [-j N]
-                     [--max-sim-s S] [--limit R] [--json] [--dry-run]
+The arguments are in USAGE, below.
 
 The configuration (default config/sitl.toml of the source tree) is copied per flight into
 OUT/SCENE/seed_N.toml with `[planner] seed = N` and every --set applied; VALUE is TOML as written
@@ -29,6 +27,10 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import compare_runs  # noqa: E402
+
+USAGE = """usage: seed_sweep.py --sitl BIN --scene NAME|FILE [--scene ...] [--seeds 1-8|1,3,5] [--scene-seed N]
+                     [--config FILE] [--set SECTION.KEY=VALUE ...] [--out DIR] [-j N]
+                     [--max-sim-s S] [--limit R] [--json] [--dry-run]"""
 
 SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # Keys whose relative paths the loader takes from the configuration's folder, with the loader's
@@ -135,7 +137,8 @@ def flight(opts, scene, planner, seed, folder, config_text, dry_run):
         return {"command": cmd, "config": config_text, "flown": False}
     os.makedirs(os.path.dirname(folder), exist_ok=True)
     try:
-        same = open(cfg).read() == config_text and os.path.exists(os.path.join(folder, "result.json"))
+        with open(cfg) as f:
+            same = f.read() == config_text and os.path.exists(os.path.join(folder, "result.json"))
     except OSError:
         same = False
     if same:
@@ -152,9 +155,8 @@ def flight(opts, scene, planner, seed, folder, config_text, dry_run):
 
 def summarise(rows, limit):
     ratios = [r["ratio"] for r in rows if r.get("ratio") is not None]
-    return {"flights": len(rows), "compared": len(ratios), "mean": sum(ratios) / len(ratios) if ratios else None,
-            "min": min(ratios) if ratios else None, "max": max(ratios) if ratios else None,
-            "over_limit": sum(1 for x in ratios if x > limit), "limit": limit}
+    s = compare_runs.ratio_summary(ratios)
+    return {"flights": len(rows), "compared": s.pop("n"), **s, "over_limit": sum(1 for x in ratios if x > limit), "limit": limit}
 
 
 def row_of(folder, oracle_folder, seed):
@@ -239,7 +241,7 @@ def main(argv):
         with open(opts["config"]) as f:
             base_text = f.read()
     except SweepError as e:
-        print(f"seed_sweep: {e}\nusage: {__doc__.split('usage: ')[1].split(chr(10) + chr(10))[0]}", file=sys.stderr)
+        print(f"seed_sweep: {e}\n{USAGE}", file=sys.stderr)
         return 2
     except OSError as e:
         print(f"seed_sweep: {opts['config']}: {e.strerror}", file=sys.stderr)
